@@ -1,0 +1,4 @@
+//! Benchmarks: problems with known answers, timed. The command line's
+//! `rainbough bench ...` prints what these functions return.
+
+pub mod rod;

@@ -1,0 +1,442 @@
+//! From a skeleton polyline with radii to rings, nodes, masses and springs.
+//!
+//! [`RodSystem::add_rod`] validates a [`RodSpec`], places a ring of three
+//! nodes at every skeleton point in the plane normal to the local tangent
+//! (the first node's direction carried along the rod by parallel
+//! transport, so the prisms are not twisted), lumps the volume of each
+//! frustum half onto each of its rings, and creates the springs with the
+//! constants of [`material`](super::material).
+
+use glam::{DQuat, DVec3};
+use serde::{Deserialize, Serialize};
+
+use super::material::{self, FLEXION_SHARE, SectionStiffness, SegmentSprings};
+use super::{
+    BackAnchor, Frame, NodeId, RingId, Rod, RodError, RodId, RodMaterial, RodRoot, RodSystem,
+    SpringKind,
+};
+
+/// Consecutive skeleton points closer than this share of the rod's mean
+/// radius count as repeated: a prism that short has no meaningful springs.
+const MIN_SEGMENT_PER_RADIUS: f64 = 1e-3;
+
+/// A child's first skeleton point may lie at most this many node radii of
+/// the parent ring from that ring's centre.
+const ATTACH_REACH: f64 = 3.0;
+
+/// Raw spring constants: the expert override of the calibration.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawSprings {
+    /// Ring edge stiffness, N/m.
+    pub ring: f64,
+    /// Longitudinal structural stiffness, N/m.
+    pub longitudinal: f64,
+    /// Shear (diagonal) stiffness, N/m.
+    pub shear: f64,
+    /// Flexion stiffness, N/m.
+    pub flexion: f64,
+    /// Distance of the nodes from the axis, m.
+    pub node_radius: f64,
+}
+
+/// A rod to build.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RodSpec {
+    /// Skeleton points `c_0..c_n` from root to tip, m.
+    pub skeleton: Vec<DVec3>,
+    /// Radius `r_i` at each skeleton point, m.
+    pub radii: Vec<f64>,
+    /// Material.
+    pub material: RodMaterial,
+    /// What holds the root.
+    pub root: RodRoot,
+    /// Raw spring constants instead of the calibration (expert use).
+    pub springs: Option<RawSprings>,
+}
+
+impl RodSpec {
+    /// A clamped rod whose radius tapers linearly along its length from
+    /// `root_radius` to `tip_radius`.
+    #[must_use]
+    pub fn tapered(
+        skeleton: Vec<DVec3>,
+        root_radius: f64,
+        tip_radius: f64,
+        material: RodMaterial,
+    ) -> Self {
+        let mut along = vec![0.0];
+        for w in skeleton.windows(2) {
+            along.push(along.last().copied().unwrap_or(0.0) + (w[1] - w[0]).length());
+        }
+        let total = along.last().copied().unwrap_or(0.0).max(f64::MIN_POSITIVE);
+        let radii = along
+            .iter()
+            .map(|s| root_radius + (tip_radius - root_radius) * s / total)
+            .collect();
+        Self {
+            skeleton,
+            radii,
+            material,
+            root: RodRoot::Clamped,
+            springs: None,
+        }
+    }
+
+    /// A straight clamped rod of `segments` equal prisms from `start` to
+    /// `end` with uniform radius.
+    #[must_use]
+    pub fn straight(
+        start: DVec3,
+        end: DVec3,
+        segments: usize,
+        radius: f64,
+        material: RodMaterial,
+    ) -> Self {
+        let skeleton = (0..=segments)
+            .map(|i| start.lerp(end, i as f64 / segments.max(1) as f64))
+            .collect();
+        Self::tapered(skeleton, radius, radius, material)
+    }
+
+    /// The same rod attached to a ring of another rod.
+    #[must_use]
+    pub fn attached_to(mut self, ring: RingId) -> Self {
+        self.root = RodRoot::Ring(ring);
+        self
+    }
+
+    fn validate(&self) -> Result<(), RodError> {
+        self.material.validate()?;
+        let n = self.skeleton.len();
+        if n < 2 {
+            return Err(RodError::Skeleton(format!(
+                "a rod needs at least 2 skeleton points, got {n}"
+            )));
+        }
+        if self.radii.len() != n {
+            return Err(RodError::Skeleton(format!(
+                "{} radii for {n} skeleton points (expected one radius per point)",
+                self.radii.len()
+            )));
+        }
+        for (i, p) in self.skeleton.iter().enumerate() {
+            if !p.is_finite() {
+                return Err(RodError::Skeleton(format!(
+                    "skeleton point {i} is not finite: {p}"
+                )));
+            }
+        }
+        for (i, &r) in self.radii.iter().enumerate() {
+            if !(r.is_finite() && r > 0.0) {
+                return Err(RodError::Skeleton(format!(
+                    "radius {i} is {r} m (expected a finite number > 0)"
+                )));
+            }
+        }
+        let mean_radius = self.radii.iter().sum::<f64>() / n as f64;
+        for i in 0..n - 1 {
+            let l = (self.skeleton[i + 1] - self.skeleton[i]).length();
+            if l < MIN_SEGMENT_PER_RADIUS * mean_radius {
+                return Err(RodError::Skeleton(format!(
+                    "skeleton point {} repeats point {i} ({l:e} m apart)",
+                    i + 1
+                )));
+            }
+        }
+        for i in 1..n - 1 {
+            let d0 = (self.skeleton[i] - self.skeleton[i - 1]).normalize();
+            let d1 = (self.skeleton[i + 1] - self.skeleton[i]).normalize();
+            if d0.dot(d1) < -0.5 {
+                return Err(RodError::Skeleton(format!(
+                    "the skeleton turns back on itself at point {i} (by {:.0} degrees; at most 120 expected)",
+                    d0.dot(d1).acos().to_degrees()
+                )));
+            }
+        }
+        if let Some(raw) = self.springs {
+            for (field, v) in [
+                ("springs.ring", raw.ring),
+                ("springs.longitudinal", raw.longitudinal),
+                ("springs.shear", raw.shear),
+                ("springs.flexion", raw.flexion),
+            ] {
+                if !(v.is_finite() && v >= 0.0) {
+                    return Err(RodError::InvalidParameter {
+                        field,
+                        value: v,
+                        expected: "a finite number >= 0",
+                    });
+                }
+            }
+            material::positive("springs.node_radius", raw.node_radius)?;
+        }
+        Ok(())
+    }
+}
+
+/// A unit vector normal to `t`, chosen deterministically.
+fn any_normal(t: DVec3) -> DVec3 {
+    let axis = if t.x.abs() <= t.y.abs() && t.x.abs() <= t.z.abs() {
+        DVec3::X
+    } else if t.y.abs() <= t.z.abs() {
+        DVec3::Y
+    } else {
+        DVec3::Z
+    };
+    t.cross(axis).normalize()
+}
+
+impl RodSystem {
+    /// Builds a rod into the system and returns its handle.
+    pub fn add_rod(&mut self, spec: RodSpec) -> Result<RodId, RodError> {
+        spec.validate()?;
+        let rod_id = RodId(self.rods.len() as u32);
+        let n = spec.skeleton.len();
+        let c = &spec.skeleton;
+        let r = &spec.radii;
+        let seg_len: Vec<f64> = c.windows(2).map(|w| (w[1] - w[0]).length()).collect();
+        let seg_dir: Vec<DVec3> = c.windows(2).map(|w| (w[1] - w[0]).normalize()).collect();
+        let tangent: Vec<DVec3> = (0..n)
+            .map(|i| {
+                let prev = seg_dir[i.saturating_sub(1)];
+                let next = seg_dir[i.min(n - 2)];
+                (prev + next).normalize()
+            })
+            .collect();
+
+        // Per-segment section and node radius.
+        let section: Vec<SectionStiffness> = (0..n - 1)
+            .map(|j| SectionStiffness::round(&spec.material, 0.5 * (r[j] + r[j + 1])))
+            .collect();
+        let seg_q: Vec<f64> = (0..n - 1)
+            .map(|j| match spec.springs {
+                Some(raw) => raw.node_radius * raw.node_radius,
+                None => material::node_radius_squared(section[j], seg_len[j]),
+            })
+            .collect();
+        let ring_q: Vec<f64> = (0..n)
+            .map(|i| {
+                let lo = seg_q[i.saturating_sub(1)];
+                let hi = seg_q[i.min(n - 2)];
+                0.5 * (lo + hi)
+            })
+            .collect();
+
+        // The root ring, and the first direction for parallel transport.
+        let (root_ring, first_own, mut u) = match spec.root {
+            RodRoot::Clamped => (None, 0, any_normal(tangent[0])),
+            RodRoot::Ring(parent) => {
+                let frame = self.ring_frame(parent)?;
+                let nodes = self.ring_nodes(parent)?;
+                let reach = ATTACH_REACH
+                    * (self.positions[nodes[0].0 as usize] - frame.origin).length()
+                    + 0.5 * seg_len[0];
+                let off = (c[0] - frame.origin).length();
+                if off > reach {
+                    return Err(RodError::Skeleton(format!(
+                        "the first skeleton point lies {off:.4} m from the centre of ring {} it attaches to \
+                         (at most {reach:.4} m expected)",
+                        parent.0
+                    )));
+                }
+                let t = tangent[1];
+                let e1 = frame.rotation * DVec3::X;
+                let e2 = frame.rotation * DVec3::Y;
+                let mut u = e1 - t * e1.dot(t);
+                if u.length() < 0.1 {
+                    u = e2 - t * e2.dot(t);
+                }
+                (Some(parent), 1, u.normalize())
+            }
+        };
+
+        // Rings and nodes.
+        let mut rings = Vec::with_capacity(n);
+        if let Some(parent) = root_ring {
+            rings.push(parent);
+        }
+        let phis = [
+            0.0,
+            2.0 * std::f64::consts::PI / 3.0,
+            4.0 * std::f64::consts::PI / 3.0,
+        ];
+        for i in first_own..n {
+            if i > first_own {
+                u = DQuat::from_rotation_arc(tangent[i - 1], tangent[i]) * u;
+                u = (u - tangent[i] * u.dot(tangent[i])).normalize();
+            }
+            let t = tangent[i];
+            let v = t.cross(u);
+            let rho = ring_q[i].sqrt();
+            let mut ids = [NodeId(0); 3];
+            for (k, phi) in phis.iter().enumerate() {
+                let p = c[i] + rho * (phi.cos() * u + phi.sin() * v);
+                ids[k] = NodeId(self.positions.len() as u32);
+                let fixed = i == 0 && matches!(spec.root, RodRoot::Clamped);
+                self.positions.push(p);
+                self.velocities.push(DVec3::ZERO);
+                self.masses.push(0.0);
+                self.inv_masses.push(if fixed { 0.0 } else { 1.0 });
+                self.rest_positions.push(p);
+                self.external.push(DVec3::ZERO);
+                self.anchors.push((!fixed).then_some(BackAnchor {
+                    rod: rod_id,
+                    local: p,
+                }));
+                self.back_stiffness.push(0.0);
+                self.back_damping.push(0.0);
+                self.mass_damping.push(0.0);
+            }
+            let ring = RingId(self.ring_nodes.len() as u32);
+            self.ring_nodes.push(ids);
+            self.ring_rest_frames.push(Frame::from_ring(
+                ids.map(|id| self.positions[id.0 as usize]),
+            ));
+            self.ring_rod.push(rod_id);
+            rings.push(ring);
+        }
+
+        // Masses: each frustum's volume, half to each of its rings.
+        let density = spec.material.density;
+        for j in 0..n - 1 {
+            let vol = std::f64::consts::PI
+                * seg_len[j]
+                * (r[j] * r[j] + r[j] * r[j + 1] + r[j + 1] * r[j + 1])
+                / 3.0;
+            for ring in [rings[j], rings[j + 1]] {
+                for node in self.ring_nodes[ring.0 as usize] {
+                    self.masses[node.0 as usize] += density * vol / 6.0;
+                }
+            }
+        }
+        for ring in &rings {
+            for node in self.ring_nodes[ring.0 as usize] {
+                let i = node.0 as usize;
+                if self.inv_masses[i] != 0.0 {
+                    self.inv_masses[i] = 1.0 / self.masses[i];
+                }
+            }
+        }
+
+        // Spring constants per segment.
+        let segments: Vec<SegmentSprings> = (0..n - 1)
+            .map(|j| {
+                let q = (ring_q[j] * ring_q[j + 1]).sqrt();
+                let rigid = u8::from(j == 0 && matches!(spec.root, RodRoot::Clamped));
+                material::segment_springs(section[j], seg_len[j], q, rigid)
+            })
+            .collect();
+        let flexion: Vec<f64> = (0..n.saturating_sub(2))
+            .map(|i| match spec.springs {
+                Some(raw) => raw.flexion,
+                None => {
+                    FLEXION_SHARE * segments[i].axial_type.min(segments[i + 1].axial_type) / 4.0
+                }
+            })
+            .collect();
+        let both_fixed = |s: &Self, a: NodeId, b: NodeId| s.is_fixed(a) && s.is_fixed(b);
+        let nodes_of = |s: &Self, i: usize| s.ring_nodes[rings[i].0 as usize];
+
+        // Ring edges of the rod's own rings.
+        for i in first_own..n {
+            let k_ring = match spec.springs {
+                Some(raw) => raw.ring,
+                None => 0.5 * (segments[i.saturating_sub(1)].ring + segments[i.min(n - 2)].ring),
+            };
+            let nd = nodes_of(self, i);
+            for k in 0..3 {
+                let (a, b) = (nd[k], nd[(k + 1) % 3]);
+                if !both_fixed(self, a, b) {
+                    self.push_spring(a, b, k_ring, SpringKind::RingEdge);
+                }
+            }
+        }
+        // Longitudinal and shear springs of each prism.
+        for j in 0..n - 1 {
+            let (lo, hi) = (nodes_of(self, j), nodes_of(self, j + 1));
+            let k_long = match spec.springs {
+                Some(raw) => raw.longitudinal,
+                None => {
+                    let covering = flexion.get(j.wrapping_sub(1)).copied().unwrap_or(0.0)
+                        + flexion.get(j).copied().unwrap_or(0.0);
+                    (segments[j].axial_type - 2.0 * covering).max(0.0)
+                }
+            };
+            let k_shear = spec.springs.map_or(segments[j].shear, |raw| raw.shear);
+            for k in 0..3 {
+                let k1 = (k + 1) % 3;
+                self.push_spring(lo[k], hi[k], k_long, SpringKind::Longitudinal);
+                self.push_spring(lo[k], hi[k1], k_shear, SpringKind::Shear);
+                self.push_spring(lo[k1], hi[k], k_shear, SpringKind::Shear);
+            }
+        }
+        // Flexion springs, two rings ahead.
+        for (i, &k_flex) in flexion.iter().enumerate() {
+            let (lo, hi) = (nodes_of(self, i), nodes_of(self, i + 2));
+            for k in 0..3 {
+                if k_flex > 0.0 {
+                    self.push_spring(lo[k], hi[k], k_flex, SpringKind::Flexion);
+                }
+            }
+        }
+
+        // Reference frequency for damping: a uniform cantilever of the mean
+        // radius.
+        let length: f64 = seg_len.iter().sum();
+        let mean_r = r.iter().sum::<f64>() / n as f64;
+        let mean_section = SectionStiffness::round(&spec.material, mean_r);
+        let mu = density * std::f64::consts::PI * mean_r * mean_r;
+        let omega1 = material::cantilever_omega1(mean_section.bending, mu, length);
+
+        self.rods.push(Rod {
+            rings,
+            root: spec.root,
+            material: spec.material,
+            skeleton: spec.skeleton,
+            radii: spec.radii,
+            segments,
+            omega1,
+            length,
+        });
+        self.update_damping_and_back_springs();
+        self.cache = super::integrate::Cache::default();
+        Ok(rod_id)
+    }
+
+    fn push_spring(&mut self, a: NodeId, b: NodeId, stiffness: f64, kind: SpringKind) {
+        let l0 = (self.positions[b.0 as usize] - self.positions[a.0 as usize]).length();
+        self.springs.push(a.0, b.0, l0, stiffness, kind);
+        self.spring_rod.push(RodId(self.rods.len() as u32));
+    }
+
+    /// Recomputes dashpots, mass damping and back springs from each rod's
+    /// material, reference frequency and the system's parameters.
+    pub(crate) fn update_damping_and_back_springs(&mut self) {
+        for s in 0..self.springs.len() {
+            let rod = &self.rods[self.spring_rod[s].0 as usize];
+            let m = &rod.material;
+            self.springs.damping[s] = match m.damping_model {
+                material::DampingModel::AlongSprings => {
+                    2.0 * m.damping_ratio / rod.omega1 * self.springs.stiffness[s]
+                }
+                material::DampingModel::Mass => 0.0,
+            };
+        }
+        for i in 0..self.positions.len() {
+            let Some(anchor) = self.anchors[i] else {
+                continue;
+            };
+            let rod = &self.rods[anchor.rod.0 as usize];
+            let m = &rod.material;
+            let omega_b = self.params.back_spring_ratio * rod.omega1;
+            self.back_stiffness[i] = self.masses[i] * omega_b * omega_b;
+            let (along, mass) = match m.damping_model {
+                material::DampingModel::AlongSprings => (2.0 * m.damping_ratio / rod.omega1, 0.0),
+                material::DampingModel::Mass => (0.0, 2.0 * m.damping_ratio * rod.omega1),
+            };
+            self.back_damping[i] = along * self.back_stiffness[i];
+            self.mass_damping[i] = mass;
+        }
+    }
+}

@@ -1,0 +1,483 @@
+//! Time integration of the rod system: `M x'' + D x' + K x = F(t)`
+//! (SPEC.md eq. 3-5).
+//!
+//! Three schemes:
+//! - [`Integrator::ExplicitEuler`], the paper's: `x += h v; v += h a(x, v)`
+//!   with the old state. Kept for faithful reproduction; it amplifies every
+//!   undamped oscillation a little each step, so stiff rods blow up under
+//!   it unless damped (the blow-up check then stops the run).
+//! - [`Integrator::SymplecticEuler`]: `v += h a(x, v); x += h v`. Energy
+//!   stays bounded for steps under the stability limit.
+//! - [`Integrator::BackwardEuler`] (the default): one Newton step of
+//!   `v' = v + h M^-1 f(x', v')`, `x' = x + h v'` (Baraff and Witkin 1998),
+//!   solving `(M + h D + h^2 K) dv = h (f - h K v)` with a sparse LDL^T
+//!   factorisation. Stable at any step; it damps oscillations with
+//!   `omega h` near or above 1, so steps well below the period of the
+//!   motion of interest keep it accurate.
+//!
+//! Explicit schemes substep automatically. The limit comes from
+//! Gershgorin bounds `lambda_K >= max eig(M^-1 K)`, `lambda_C >= max
+//! eig(M^-1 D)`: symplectic Euler on `x'' + c x' + k x = 0` is stable for
+//! `k h^2 + 2 c h < 4` and `c h < 2`, so the substep is the root of
+//! `lambda_K h^2 + 2 lambda_C h = 4`, times a safety factor.
+
+use glam::DVec3;
+use serde::{Deserialize, Serialize};
+
+use super::solve::SparseLdl;
+use super::{RodError, RodRoot, RodSystem};
+
+/// The time integrator of a rod system.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Integrator {
+    /// The paper's explicit (forward) Euler.
+    ExplicitEuler,
+    /// Symplectic (semi-implicit) Euler.
+    SymplecticEuler,
+    /// Linearised backward Euler with a sparse direct solve.
+    #[default]
+    BackwardEuler,
+}
+
+impl Integrator {
+    /// All integrators, for listings and benchmarks.
+    pub const ALL: [Self; 3] = [
+        Self::ExplicitEuler,
+        Self::SymplecticEuler,
+        Self::BackwardEuler,
+    ];
+
+    /// The name used in files and on the command line.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::ExplicitEuler => "explicit-euler",
+            Self::SymplecticEuler => "symplectic-euler",
+            Self::BackwardEuler => "backward-euler",
+        }
+    }
+
+    /// Parses a name as written by [`Integrator::name`].
+    #[must_use]
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|i| i.name() == name)
+    }
+
+    /// Whether the scheme is explicit (and so substeps).
+    #[must_use]
+    pub fn is_explicit(self) -> bool {
+        !matches!(self, Self::BackwardEuler)
+    }
+}
+
+/// What one call of [`RodSystem::step`] did.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct StepStats {
+    /// Substeps taken.
+    pub substeps: u32,
+    /// Length of each substep, s.
+    pub substep_dt: f64,
+    /// Largest spring strain met, dimensionless.
+    pub max_strain: f64,
+}
+
+/// Derived data that depend on the structure and the masses only.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Cache {
+    bounds: Option<(f64, f64)>,
+    implicit: Option<Implicit>,
+}
+
+/// The sparse system of the backward Euler step.
+#[derive(Clone, Debug)]
+struct Implicit {
+    /// Block (node) index of each node in elimination order; `NONE` if fixed.
+    node_block: Vec<usize>,
+    /// Node of each block.
+    block_node: Vec<usize>,
+    ap: Vec<usize>,
+    ai: Vec<usize>,
+    ax: Vec<f64>,
+    /// Per block: index in `ax` of the first row of each of its three
+    /// columns in its diagonal block.
+    diag_slot: Vec<[usize; 3]>,
+    /// Per spring: slots of its off-diagonal block (if both ends free).
+    off_slot: Vec<Option<[usize; 3]>>,
+    ldl: SparseLdl,
+    rhs: Vec<f64>,
+}
+
+const NONE: usize = usize::MAX;
+
+impl Implicit {
+    fn new(sys: &RodSystem) -> Self {
+        // Elimination order: rods children-first, each from tip to root.
+        let nrods = sys.rods.len();
+        let mut children = vec![Vec::new(); nrods];
+        let mut roots = Vec::new();
+        for (i, rod) in sys.rods.iter().enumerate() {
+            match rod.root {
+                RodRoot::Clamped => roots.push(i),
+                RodRoot::Ring(ring) => children[sys.ring_rod[ring.0 as usize].0 as usize].push(i),
+            }
+        }
+        let mut post = Vec::with_capacity(nrods);
+        for root in roots {
+            // Iterative post-order.
+            let mut stack = vec![(root, false)];
+            while let Some((r, expanded)) = stack.pop() {
+                if expanded {
+                    post.push(r);
+                } else {
+                    stack.push((r, true));
+                    for &ch in children[r].iter().rev() {
+                        stack.push((ch, false));
+                    }
+                }
+            }
+        }
+        let nnodes = sys.positions.len();
+        let mut node_block = vec![NONE; nnodes];
+        let mut block_node = Vec::new();
+        for r in post {
+            let rod = &sys.rods[r];
+            let own = match rod.root {
+                RodRoot::Clamped => &rod.rings[..],
+                RodRoot::Ring(_) => &rod.rings[1..],
+            };
+            for ring in own.iter().rev() {
+                for node in sys.ring_nodes[ring.0 as usize] {
+                    let i = node.0 as usize;
+                    if sys.inv_masses[i] != 0.0 && node_block[i] == NONE {
+                        node_block[i] = block_node.len();
+                        block_node.push(i);
+                    }
+                }
+            }
+        }
+        let nb = block_node.len();
+        // Block pattern: per block column, the block rows <= it.
+        let mut cols: Vec<Vec<usize>> = (0..nb).map(|j| vec![j]).collect();
+        for s in 0..sys.springs.len() {
+            let (a, b) = (
+                node_block[sys.springs.a[s] as usize],
+                node_block[sys.springs.b[s] as usize],
+            );
+            if a != NONE && b != NONE {
+                let (i, j) = (a.min(b), a.max(b));
+                cols[j].push(i);
+            }
+        }
+        for c in &mut cols {
+            c.sort_unstable();
+            c.dedup();
+        }
+        // Scalar CSC of the upper triangle.
+        let mut ap = vec![0usize];
+        let mut ai = Vec::new();
+        let mut block_start: Vec<Vec<(usize, [usize; 3])>> = vec![Vec::new(); nb];
+        for (j, rows) in cols.iter().enumerate() {
+            let mut starts: Vec<[usize; 3]> = vec![[0; 3]; rows.len()];
+            for c in 0..3 {
+                for (ri, &i) in rows.iter().enumerate() {
+                    starts[ri][c] = ai.len();
+                    let last = if i == j { c } else { 2 };
+                    for r in 0..=last {
+                        ai.push(3 * i + r);
+                    }
+                }
+                ap.push(ai.len());
+            }
+            block_start[j] = rows.iter().copied().zip(starts).collect();
+        }
+        let find = |i: usize, j: usize| -> [usize; 3] {
+            let list = &block_start[j];
+            let k = list
+                .binary_search_by_key(&i, |e| e.0)
+                .expect("block in pattern");
+            list[k].1
+        };
+        let diag_slot = (0..nb).map(|j| find(j, j)).collect();
+        let off_slot = (0..sys.springs.len())
+            .map(|s| {
+                let (a, b) = (
+                    node_block[sys.springs.a[s] as usize],
+                    node_block[sys.springs.b[s] as usize],
+                );
+                (a != NONE && b != NONE).then(|| find(a.min(b), a.max(b)))
+            })
+            .collect();
+        let ldl = SparseLdl::symbolic(3 * nb, &ap, &ai);
+        let nnz = ai.len();
+        Self {
+            node_block,
+            block_node,
+            ap,
+            ai,
+            ax: vec![0.0; nnz],
+            diag_slot,
+            off_slot,
+            ldl,
+            rhs: vec![0.0; 3 * nb],
+        }
+    }
+
+    /// Adds a symmetric 3x3 block to a diagonal block (upper part only).
+    #[inline]
+    fn add_diag(ax: &mut [f64], slot: [usize; 3], m: &glam::DMat3) {
+        for c in 0..3 {
+            let col = m.col(c);
+            for r in 0..=c {
+                ax[slot[c] + r] += col[r];
+            }
+        }
+    }
+}
+
+impl RodSystem {
+    /// Estimated stable substep of the explicit integrators, s (before the
+    /// safety factor).
+    pub fn explicit_stability_limit(&mut self) -> f64 {
+        let (lk, lc) = self.bounds();
+        let h = if lk > 0.0 {
+            (-2.0 * lc + (4.0 * lc * lc + 16.0 * lk).sqrt()) / (2.0 * lk)
+        } else if lc > 0.0 {
+            2.0 / lc
+        } else {
+            f64::INFINITY
+        };
+        if lc > 0.0 { h.min(2.0 / lc) } else { h }
+    }
+
+    fn bounds(&mut self) -> (f64, f64) {
+        if let Some(b) = self.cache.bounds {
+            return b;
+        }
+        let n = self.positions.len();
+        let mut rk = vec![0.0f64; n];
+        let mut rc = vec![0.0f64; n];
+        let m = &self.masses;
+        let free = |i: usize| self.inv_masses[i] != 0.0;
+        for s in 0..self.springs.len() {
+            let (a, b) = (self.springs.a[s] as usize, self.springs.b[s] as usize);
+            let (k, d) = (self.springs.stiffness[s], self.springs.damping[s]);
+            for (i, j) in [(a, b), (b, a)] {
+                if !free(i) {
+                    continue;
+                }
+                let off = if free(j) {
+                    1.0 / (m[i] * m[j]).sqrt()
+                } else {
+                    0.0
+                };
+                rk[i] += k * (1.0 / m[i] + off);
+                rc[i] += d * (1.0 / m[i] + off);
+            }
+        }
+        let (mut lk, mut lc) = (0.0f64, 0.0f64);
+        for i in 0..n {
+            if free(i) {
+                lk = lk.max(rk[i] + self.back_stiffness[i] / m[i]);
+                lc = lc.max(rc[i] + self.back_damping[i] / m[i] + self.mass_damping[i]);
+            }
+        }
+        self.cache.bounds = Some((lk, lc));
+        (lk, lc)
+    }
+
+    /// Advances the system by `dt` seconds with the configured integrator,
+    /// substepping explicit ones below their stability limit. Forces given
+    /// with [`apply_force`](Self::apply_force) act during the whole step and
+    /// are cleared after it.
+    pub fn step(&mut self, dt: f64) -> Result<StepStats, RodError> {
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(RodError::InvalidParameter {
+                field: "dt",
+                value: dt,
+                expected: "a finite time step > 0 s",
+            });
+        }
+        let integrator = self.params.integrator;
+        let (substeps, h) = if integrator.is_explicit() {
+            let limit = self.explicit_stability_limit() * self.params.explicit_safety;
+            let needed = (dt / limit).ceil().max(1.0);
+            if needed > f64::from(self.params.max_substeps) {
+                return Err(RodError::Unstable {
+                    time: self.time,
+                    reason: format!(
+                        "{} would need {needed:.0} substeps of {limit:.3e} s for a step of {dt:.3e} s \
+                         (limit {}); this rod system is too stiff or too damped for an explicit \
+                         integrator: use backward-euler or the mass damping model",
+                        integrator.name(),
+                        self.params.max_substeps
+                    ),
+                });
+            }
+            (needed as u32, dt / needed)
+        } else {
+            (1, dt)
+        };
+        let mut stats = StepStats {
+            substeps,
+            substep_dt: h,
+            max_strain: 0.0,
+        };
+        for _ in 0..substeps {
+            let strain = match integrator {
+                Integrator::ExplicitEuler => self.explicit_substep(h, false),
+                Integrator::SymplecticEuler => self.explicit_substep(h, true),
+                Integrator::BackwardEuler => self.implicit_step(h)?,
+            };
+            stats.max_strain = stats.max_strain.max(strain);
+            self.time += h;
+            self.check_sane(strain)?;
+        }
+        self.external.iter_mut().for_each(|f| *f = DVec3::ZERO);
+        Ok(stats)
+    }
+
+    fn check_sane(&self, strain: f64) -> Result<(), RodError> {
+        let sum: f64 = self.velocities.iter().map(|v| v.x + v.y + v.z).sum::<f64>()
+            + self.positions.iter().map(|p| p.x + p.y + p.z).sum::<f64>();
+        if !sum.is_finite() || !strain.is_finite() {
+            return Err(RodError::Unstable {
+                time: self.time,
+                reason: format!(
+                    "a position or velocity is not finite ({}); use backward-euler or a smaller step",
+                    self.params.integrator.name()
+                ),
+            });
+        }
+        if strain > self.params.max_strain {
+            return Err(RodError::Unstable {
+                time: self.time,
+                reason: format!(
+                    "a spring reached a strain of {:.0} % (limit {:.0} %) under {}; use backward-euler or a \
+                     smaller step",
+                    strain * 100.0,
+                    self.params.max_strain * 100.0,
+                    self.params.integrator.name()
+                ),
+            });
+        }
+        Ok(())
+    }
+
+    /// All forces at the current state into `f`; returns the largest strain.
+    fn total_forces(&self, f: &mut Vec<DVec3>) -> f64 {
+        f.clear();
+        f.extend((0..self.positions.len()).map(|i| {
+            self.external[i]
+                + self.masses[i] * (self.params.gravity - self.mass_damping[i] * self.velocities[i])
+        }));
+        let strain = self
+            .springs
+            .accumulate_forces(&self.positions, &self.velocities, f);
+        if self.params.back_spring_ratio > 0.0 {
+            let frames = self.anchor_frames();
+            for (i, fi) in f.iter_mut().enumerate() {
+                if let Some(a) = self.anchors[i] {
+                    let frame = frames[a.rod.0 as usize];
+                    let rest = frame.transform_point(a.local);
+                    *fi -= self.back_stiffness[i] * (self.positions[i] - rest)
+                        + self.back_damping[i] * self.velocities[i];
+                }
+            }
+        }
+        strain
+    }
+
+    fn explicit_substep(&mut self, h: f64, symplectic: bool) -> f64 {
+        let mut f = std::mem::take(&mut self.scratch_forces);
+        let strain = self.total_forces(&mut f);
+        for i in 0..self.positions.len() {
+            let w = self.inv_masses[i];
+            if w == 0.0 {
+                continue;
+            }
+            let v_old = self.velocities[i];
+            let v_new = v_old + h * w * f[i];
+            self.velocities[i] = v_new;
+            self.positions[i] += h * if symplectic { v_new } else { v_old };
+        }
+        self.scratch_forces = f;
+        strain
+    }
+
+    fn implicit_step(&mut self, h: f64) -> Result<f64, RodError> {
+        if self.cache.implicit.is_none() {
+            self.cache.implicit = Some(Implicit::new(self));
+        }
+        let mut f = std::mem::take(&mut self.scratch_forces);
+        let strain = self.total_forces(&mut f);
+        let mut sys = self.cache.implicit.take().expect("built above");
+        sys.ax.iter_mut().for_each(|a| *a = 0.0);
+        // Right-hand side h f, diagonal terms M + h c m + h^2 k_b + h d_b.
+        for (blk, &i) in sys.block_node.iter().enumerate() {
+            let diag = self.masses[i] * (1.0 + h * self.mass_damping[i])
+                + h * h * self.back_stiffness[i]
+                + h * self.back_damping[i];
+            Implicit::add_diag(
+                &mut sys.ax,
+                sys.diag_slot[blk],
+                &glam::DMat3::from_diagonal(DVec3::splat(diag)),
+            );
+            let rhs = h * f[i] - h * h * self.back_stiffness[i] * self.velocities[i];
+            sys.rhs[3 * blk..3 * blk + 3].copy_from_slice(&rhs.to_array());
+        }
+        for s in 0..self.springs.len() {
+            let (a, b) = (self.springs.a[s] as usize, self.springs.b[s] as usize);
+            let (ba, bb) = (sys.node_block[a], sys.node_block[b]);
+            if ba == NONE && bb == NONE {
+                continue;
+            }
+            let (k_e, n) = self.springs.stiffness_block(s, &self.positions);
+            let d = self.springs.damping[s];
+            let nn = glam::DMat3::from_cols(n * n.x, n * n.y, n * n.z);
+            let block = h * h * k_e + h * d * nn;
+            // h^2 K v term: the spring's K_e (v_b - v_a) goes to a, minus to b.
+            let kv = h * h * (k_e * (self.velocities[b] - self.velocities[a]));
+            for (blk, sign) in [(ba, 1.0), (bb, -1.0)] {
+                if blk != NONE {
+                    Implicit::add_diag(&mut sys.ax, sys.diag_slot[blk], &block);
+                    for c in 0..3 {
+                        sys.rhs[3 * blk + c] += sign * kv[c];
+                    }
+                }
+            }
+            if let Some(slot) = sys.off_slot[s] {
+                for c in 0..3 {
+                    let col = block.col(c);
+                    for r in 0..3 {
+                        sys.ax[slot[c] + r] -= col[r];
+                    }
+                }
+            }
+        }
+        let factored = sys.ldl.factor(&sys.ap, &sys.ai, &sys.ax);
+        if let Err(e) = factored {
+            let time = self.time;
+            self.cache.implicit = Some(sys);
+            self.scratch_forces = f;
+            return Err(RodError::Unstable {
+                time,
+                reason: format!(
+                    "the implicit system lost positive definiteness (pivot {:.3e} at column {})",
+                    e.pivot, e.column
+                ),
+            });
+        }
+        let mut rhs = std::mem::take(&mut sys.rhs);
+        sys.ldl.solve(&mut rhs);
+        for (blk, &i) in sys.block_node.iter().enumerate() {
+            let dv = DVec3::new(rhs[3 * blk], rhs[3 * blk + 1], rhs[3 * blk + 2]);
+            self.velocities[i] += dv;
+            self.positions[i] += h * self.velocities[i];
+        }
+        sys.rhs = rhs;
+        self.cache.implicit = Some(sys);
+        self.scratch_forces = f;
+        Ok(strain)
+    }
+}
