@@ -228,9 +228,10 @@ pub fn build_cantilever(cfg: &CantileverConfig) -> Result<(RodSystem, RingId), R
     Ok((sys, tip))
 }
 
-/// Places the rod in the first Euler-Bernoulli mode shape `A phi(x) /
-/// phi(L)` (deflection along +z, rings rotated with the slope).
-fn set_mode_shape(sys: &mut RodSystem, cfg: &CantileverConfig) -> Result<(), RodError> {
+/// Places the cantilever of `cfg` in the first Euler-Bernoulli mode shape
+/// `A phi(x) / phi(L)` (deflection along +z, rings rotated with the
+/// slope), at rest.
+pub fn set_first_mode_shape(sys: &mut RodSystem, cfg: &CantileverConfig) -> Result<(), RodError> {
     let l = cfg.length;
     let beta = BETA1_L / l;
     let sigma = (BETA1_L.cosh() + BETA1_L.cos()) / (BETA1_L.sinh() + BETA1_L.sin());
@@ -273,7 +274,7 @@ fn twist_angle(sys: &RodSystem, ring: RingId) -> Result<f64, RodError> {
 pub fn run_cantilever(cfg: &CantileverConfig) -> Result<CantileverResult, RodError> {
     let (mut sys, tip) = build_cantilever(cfg)?;
     if cfg.mode == CantileverMode::Freq {
-        set_mode_shape(&mut sys, cfg)?;
+        set_first_mode_shape(&mut sys, cfg)?;
     }
     let tip_rest = sys.ring_rest_frame(tip)?.origin;
     let steps = (cfg.sim_time / cfg.dt).round().max(1.0) as usize;

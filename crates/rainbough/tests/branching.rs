@@ -1,0 +1,198 @@
+//! Tapered and forked rods: beam theory with a varying section, and a
+//! branched system that settles to a still rest.
+//!
+//! Physics: the tip deflection of a cantilever with bending stiffness
+//! EI(x) under a distributed load q(x) is, by the unit-load method
+//! (Timoshenko and Gere), `w = int_0^L M(x) (L - x) / EI(x) dx` with
+//! `M(x) = int_x^L q(s) (s - x) ds`. Here it is integrated numerically
+//! (Simpson, 4000 intervals, far finer than the rod), independently of the
+//! spring model. A branched elastic system under gravity with damping has
+//! one static equilibrium and must come to rest there without drift.
+
+use glam::DVec3;
+use rainbough::rod::{DampingModel, Integrator, RodMaterial, RodParams, RodSpec, RodSystem};
+use std::f64::consts::PI;
+
+fn material() -> RodMaterial {
+    RodMaterial {
+        youngs_modulus: 1.0e9,
+        poisson_ratio: 0.5,
+        density: 900.0,
+        damping_ratio: 0.5,
+        damping_model: DampingModel::Mass,
+        ..RodMaterial::default()
+    }
+}
+
+fn simpson(f: impl Fn(f64) -> f64, a: f64, b: f64, n: usize) -> f64 {
+    let h = (b - a) / n as f64;
+    let mut s = f(a) + f(b);
+    for i in 1..n {
+        s += f(a + i as f64 * h) * if i % 2 == 1 { 4.0 } else { 2.0 };
+    }
+    s * h / 3.0
+}
+
+#[test]
+fn tapered_cantilever_sags_as_beam_theory_says() {
+    let (l, r0, r1, g) = (0.4, 4e-3, 1.5e-3, 9.81);
+    let m = material();
+    let radius = |x: f64| r0 + (r1 - r0) * x / l;
+    let q = |x: f64| m.density * g * PI * radius(x).powi(2);
+    let ei = |x: f64| m.youngs_modulus * PI * radius(x).powi(4) / 4.0;
+    let moment = |x: f64| simpson(|s| q(s) * (s - x), x, l, 400);
+    let reference = simpson(|x| moment(x) * (l - x) / ei(x), 0.0, l, 4000);
+
+    let mut sys = RodSystem::new(RodParams::default()).unwrap();
+    let skeleton: Vec<DVec3> = (0..=60).map(|i| DVec3::X * l * i as f64 / 60.0).collect();
+    let rod = sys.add_rod(RodSpec::tapered(skeleton, r0, r1, m)).unwrap();
+    let tip = *sys.rod(rod).unwrap().rings.last().unwrap();
+    let z0 = sys.ring_frame(tip).unwrap().origin.z;
+    for _ in 0..600 {
+        sys.step(5e-3).unwrap();
+    }
+    let sag = z0 - sys.ring_frame(tip).unwrap().origin.z;
+    let err = sag / reference - 1.0;
+    assert!(
+        err.abs() < 0.03,
+        "tapered sag {sag:.6e} m vs {reference:.6e} m ({:.2} %)",
+        err * 100.0
+    );
+}
+
+/// A branch (tapered, curved) with a child branch at a fork and a petiole
+/// on the child, all one system under gravity.
+fn forked_system(integrator: Integrator) -> (RodSystem, Vec<rainbough::rod::RodId>) {
+    let params = RodParams {
+        integrator,
+        ..RodParams::default()
+    };
+    let mut sys = RodSystem::new(params).unwrap();
+    let parent_skel: Vec<DVec3> = (0..=20)
+        .map(|i| {
+            let s = i as f64 / 20.0;
+            DVec3::new(0.4 * s, 0.0, 0.05 * s * s)
+        })
+        .collect();
+    let parent = sys
+        .add_rod(RodSpec::tapered(parent_skel, 4e-3, 2e-3, material()))
+        .unwrap();
+    let fork = sys.rod(parent).unwrap().rings[10];
+    let base = sys.ring_frame(fork).unwrap().origin;
+    let dir = DVec3::new(1.0, 1.0, 0.5).normalize();
+    let child_skel: Vec<DVec3> = (0..=10)
+        .map(|i| base + dir * 0.2 * i as f64 / 10.0)
+        .collect();
+    let child = sys
+        .add_rod(RodSpec::tapered(child_skel, 1.8e-3, 1.0e-3, material()).attached_to(fork))
+        .unwrap();
+    let tip = *sys.rod(child).unwrap().rings.last().unwrap();
+    let base = sys.ring_frame(tip).unwrap().origin;
+    let pdir = DVec3::new(0.3, -0.2, -1.0).normalize();
+    let petiole_skel: Vec<DVec3> = (0..=6)
+        .map(|i| base + pdir * 0.04 * i as f64 / 6.0)
+        .collect();
+    let petiole_mat = RodMaterial {
+        youngs_modulus: 0.2e9,
+        shear_modulus: Some(0.01e9),
+        ..material()
+    };
+    let petiole = sys
+        .add_rod(RodSpec::tapered(petiole_skel, 0.8e-3, 0.6e-3, petiole_mat).attached_to(tip))
+        .unwrap();
+    (sys, vec![parent, child, petiole])
+}
+
+#[test]
+fn forked_rod_settles_without_drift() {
+    let (mut sys, rods) = forked_system(Integrator::BackwardEuler);
+    assert_eq!(sys.rods().len(), 3);
+    // The child's root ring is the parent's ring: no duplicate nodes.
+    assert_eq!(
+        sys.rod(rods[1]).unwrap().rings[0],
+        sys.rod(rods[0]).unwrap().rings[10]
+    );
+    for _ in 0..800 {
+        sys.step(5e-3).unwrap();
+    }
+    let max_speed = sys
+        .velocities()
+        .iter()
+        .map(|v| v.length())
+        .fold(0.0, f64::max);
+    assert!(
+        max_speed < 1e-7,
+        "still moving at {max_speed:e} m/s after 4 s"
+    );
+    let settled = sys.positions().to_vec();
+    for _ in 0..200 {
+        sys.step(5e-3).unwrap();
+    }
+    let drift = sys
+        .positions()
+        .iter()
+        .zip(&settled)
+        .map(|(a, b)| (*a - *b).length())
+        .fold(0.0, f64::max);
+    assert!(drift < 1e-8, "drifted {drift:e} m in 1 s at rest");
+    // It did sag: the petiole tip is lower than at rest.
+    let tip = *sys.rod(rods[2]).unwrap().rings.last().unwrap();
+    let drop = sys.ring_rest_frame(tip).unwrap().origin.z - sys.ring_frame(tip).unwrap().origin.z;
+    assert!(drop > 1e-3, "petiole tip dropped only {drop:e} m");
+}
+
+#[test]
+fn forked_rod_rest_is_the_same_under_symplectic_euler() {
+    let settle = |integrator, dt: f64, steps| {
+        let (mut sys, rods) = forked_system(integrator);
+        for _ in 0..steps {
+            sys.step(dt).unwrap();
+        }
+        let tip = *sys.rod(rods[2]).unwrap().rings.last().unwrap();
+        sys.ring_frame(tip).unwrap().origin
+    };
+    let implicit = settle(Integrator::BackwardEuler, 5e-3, 600);
+    let explicit = settle(Integrator::SymplecticEuler, 1e-2, 300);
+    let gap = (implicit - explicit).length();
+    assert!(gap < 1e-5, "the two integrators settle {gap:e} m apart");
+}
+
+#[test]
+fn an_impulse_changes_momentum_by_exactly_itself() {
+    // Impacts (SPEC.md section 5, physical model) rely on this: an impulse
+    // spread over free nodes with weights summing to one adds exactly its
+    // own momentum.
+    let mut sys = RodSystem::new(RodParams::default()).unwrap();
+    let rod = sys
+        .add_rod(RodSpec::straight(
+            DVec3::ZERO,
+            DVec3::X * 0.3,
+            15,
+            2.5e-3,
+            material(),
+        ))
+        .unwrap();
+    let momentum = |s: &RodSystem| -> DVec3 {
+        (0..s.node_count())
+            .map(|i| s.masses()[i] * s.velocities()[i])
+            .sum()
+    };
+    let p0 = momentum(&sys);
+    let weights = sys.prism_point_weights(rod, 7, 1, 0.3, 0.6).unwrap();
+    let sum: f64 = weights.iter().map(|w| w.1).sum();
+    assert!((sum - 1.0).abs() < 1e-15);
+    let j = DVec3::new(0.0, 1e-4, -2e-4);
+    let gained = sys.apply_impulse(&weights, j).unwrap();
+    let p1 = momentum(&sys);
+    assert!(
+        ((p1 - p0) - j).length() < 1e-18,
+        "impulse {j} changed momentum by {}",
+        p1 - p0
+    );
+    // And the kinetic energy it reports is the one the nodes now carry.
+    let ke = sys.energy().kinetic;
+    assert!(
+        (gained - ke).abs() < 1e-15 * ke.max(1.0),
+        "{gained} vs {ke}"
+    );
+}
