@@ -7,6 +7,7 @@
 use std::process::ExitCode;
 
 use anyhow::Context;
+use clap::builder::{PossibleValuesParser, TypedValueParser};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use rainbough::bench::rod::{CantileverConfig, CantileverMode, CantileverResult, run_cantilever};
 use rainbough::rod::{DampingModel, Integrator, RodError};
@@ -35,6 +36,7 @@ enum BenchCommand {
 }
 
 #[derive(Args, Debug)]
+#[command(allow_negative_numbers = true)]
 struct RodBench {
     /// What to measure: static sag under gravity, static deflection under a
     /// tip force, first natural frequency, or static twist under a tip torque.
@@ -52,8 +54,8 @@ struct RodBench {
     #[arg(long)]
     dt: Option<f64>,
     /// Time integrator.
-    #[arg(long, value_enum, default_value_t = IntegratorArg::BackwardEuler)]
-    integrator: IntegratorArg,
+    #[arg(long, default_value = "backward-euler", value_parser = integrator_parser())]
+    integrator: Integrator,
     /// Damping ratio of the first mode [default: 0.5 for static modes, 0 for freq].
     #[arg(long)]
     damping: Option<f64>,
@@ -76,11 +78,10 @@ enum ModeArg {
     Twist,
 }
 
-#[derive(Clone, Copy, Debug, ValueEnum)]
-enum IntegratorArg {
-    ExplicitEuler,
-    SymplecticEuler,
-    BackwardEuler,
+/// Integrator names come from the library, so they cannot drift.
+fn integrator_parser() -> impl TypedValueParser<Value = Integrator> {
+    PossibleValuesParser::new(Integrator::ALL.map(Integrator::name))
+        .map(|name: String| Integrator::from_name(&name).expect("a listed name"))
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -139,11 +140,7 @@ fn bench_rod(args: &RodBench) -> Result<(), Failure> {
         ModeArg::Freq => CantileverMode::Freq,
         ModeArg::Twist => CantileverMode::Twist,
     };
-    let integrator = match args.integrator {
-        IntegratorArg::ExplicitEuler => Integrator::ExplicitEuler,
-        IntegratorArg::SymplecticEuler => Integrator::SymplecticEuler,
-        IntegratorArg::BackwardEuler => Integrator::BackwardEuler,
-    };
+    let integrator = args.integrator;
     let mut cfg = CantileverConfig::new(mode, args.elements, integrator);
     if let Some(t) = args.time {
         cfg.sim_time = t;

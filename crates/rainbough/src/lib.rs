@@ -3,9 +3,12 @@
 //! The library holds all physics, I/O and rendering; the `rainbough`
 //! command is a thin layer over it. Start with [`rod`], the extended
 //! three-prism spring model (ETPSM) of branches and petioles, and
-//! [`bench`], the validation benchmarks that hold it to beam theory.
+//! [`bench`](mod@bench), the validation benchmarks that hold it to beam theory.
 
 #![warn(missing_docs)]
+// Numeric kernels walk several parallel arrays (structures of arrays) by
+// index; iterator chains over zipped slices would read worse.
+#![allow(clippy::needless_range_loop)]
 
 pub mod bench;
 pub mod rod;

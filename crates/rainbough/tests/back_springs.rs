@@ -147,8 +147,11 @@ fn a_child_rest_pose_rides_on_its_parent_ring() {
         .inverse_transform_point(sys.ring_frame(ctip).unwrap().origin);
     let relative = (now_local - rest_local).length();
     assert!(moved > 0.01, "the parent tip moved only {moved} m");
+    // World-fixed anchors would pull the child back by a good share of the
+    // parent's motion; riding anchors leave only the slight distortion of
+    // the parent's ring under this large bend (a quarter of its length).
     assert!(
-        relative < 1e-3 * moved,
+        relative < 1e-2 * moved,
         "the child bent by {relative:e} m relative to its ring (parent moved {moved} m)"
     );
 }

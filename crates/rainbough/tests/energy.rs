@@ -28,6 +28,13 @@ fn free_cantilever(
 #[test]
 fn undamped_energy_stays_bounded_over_10_s_with_symplectic_euler() {
     let (mut sys, _) = free_cantilever(10, Integrator::SymplecticEuler, 0.0);
+    // At half the stability limit the stiffest modes have omega h <= 1, so
+    // the modified energy that symplectic Euler conserves stays within a few
+    // per cent of the true one (at 0.9 of the limit it swings by about 12 %,
+    // still without drift).
+    let mut params = sys.params().clone();
+    params.explicit_safety = 0.5;
+    sys.set_params(params).unwrap();
     let e0 = sys.energy().total();
     assert!(e0 > 0.0);
     // 10 s in frames of 1/100 s, far longer than the 0.12 s period. The

@@ -5,7 +5,7 @@
 //! (the first node's direction carried along the rod by parallel
 //! transport, so the prisms are not twisted), lumps the volume of each
 //! frustum half onto each of its rings, and creates the springs with the
-//! constants of [`material`](super::material).
+//! constants derived in [`super::material`].
 
 use glam::{DQuat, DVec3};
 use serde::{Deserialize, Serialize};

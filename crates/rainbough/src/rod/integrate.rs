@@ -110,6 +110,13 @@ struct Implicit {
 
 const NONE: usize = usize::MAX;
 
+/// Power iterations for the largest eigenvalue of the stability bound.
+const POWER_ITERATIONS: usize = 200;
+
+/// Margin over the power iteration's estimate, which approaches the
+/// largest eigenvalue from below.
+const POWER_MARGIN: f64 = 1.05;
+
 impl Implicit {
     fn new(sys: &RodSystem) -> Self {
         // Elimination order: rods children-first, each from tip to root.
@@ -282,8 +289,86 @@ impl RodSystem {
                 lc = lc.max(rc[i] + self.back_damping[i] / m[i] + self.mass_damping[i]);
             }
         }
-        self.cache.bounds = Some((lk, lc));
-        (lk, lc)
+        // Gershgorin bounds are safe but loose; the power iteration's
+        // Rayleigh quotient approaches the largest eigenvalue from below.
+        let pk = POWER_MARGIN
+            * self.largest_eigenvalue(&self.springs.stiffness, &self.back_stiffness, None);
+        let pc = POWER_MARGIN
+            * self.largest_eigenvalue(
+                &self.springs.damping,
+                &self.back_damping,
+                Some(&self.mass_damping),
+            );
+        let bounds = (lk.min(pk), lc.min(pc));
+        self.cache.bounds = Some(bounds);
+        bounds
+    }
+
+    /// Largest eigenvalue of `M^-1/2 A M^-1/2` by power iteration, where `A`
+    /// is assembled from per-spring coefficients along the springs' current
+    /// directions plus per-node coefficients (`node / m`, and `mass_rate`
+    /// already per unit mass).
+    fn largest_eigenvalue(&self, spring: &[f64], node: &[f64], mass_rate: Option<&[f64]>) -> f64 {
+        let n = self.positions.len();
+        let free: Vec<bool> = (0..n).map(|i| self.inv_masses[i] != 0.0).collect();
+        let isqrt_m: Vec<f64> = (0..n)
+            .map(|i| {
+                if free[i] {
+                    self.inv_masses[i].sqrt()
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        let dirs: Vec<DVec3> = (0..self.springs.len())
+            .map(|s| {
+                (self.positions[self.springs.b[s] as usize]
+                    - self.positions[self.springs.a[s] as usize])
+                    .normalize()
+            })
+            .collect();
+        // A deterministic start with components along every direction.
+        let mut x: Vec<DVec3> = (0..n)
+            .map(|i| {
+                let t = i as f64;
+                if free[i] {
+                    DVec3::new(
+                        (1.3 * t + 0.1).sin(),
+                        (0.7 * t + 0.3).cos(),
+                        (2.1 * t + 0.5).sin(),
+                    )
+                } else {
+                    DVec3::ZERO
+                }
+            })
+            .collect();
+        let mut y = vec![DVec3::ZERO; n];
+        let mut lambda = 0.0;
+        for _ in 0..POWER_ITERATIONS {
+            let norm = x.iter().map(|v| v.length_squared()).sum::<f64>().sqrt();
+            if norm == 0.0 {
+                return 0.0;
+            }
+            x.iter_mut().for_each(|v| *v /= norm);
+            for i in 0..n {
+                let mut yi = node[i] * self.inv_masses[i] * x[i];
+                if let Some(rate) = mass_rate {
+                    yi += rate[i] * x[i];
+                }
+                y[i] = if free[i] { yi } else { DVec3::ZERO };
+            }
+            for s in 0..self.springs.len() {
+                let (a, b) = (self.springs.a[s] as usize, self.springs.b[s] as usize);
+                let d = dirs[s];
+                let rel = (x[b] * isqrt_m[b] - x[a] * isqrt_m[a]).dot(d) * spring[s];
+                // (K z)_a = K_e (z_a - z_b), (K z)_b = K_e (z_b - z_a).
+                y[a] -= d * (rel * isqrt_m[a]);
+                y[b] += d * (rel * isqrt_m[b]);
+            }
+            lambda = x.iter().zip(&y).map(|(a, b)| a.dot(*b)).sum::<f64>();
+            std::mem::swap(&mut x, &mut y);
+        }
+        lambda
     }
 
     /// Advances the system by `dt` seconds with the configured integrator,

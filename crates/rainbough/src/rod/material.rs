@@ -72,11 +72,14 @@ pub const FLEXION_SHARE: f64 = 0.5;
 /// the module docs (long segments).
 pub const MIN_LONGITUDINAL_SHARE: f64 = 0.1;
 
-/// Ring edge stiffness as a multiple of the diagonal stiffness. Eight
-/// keeps the series compliance of the rings (compensated analytically)
-/// below a fifth of the diagonals' own, so non-uniform states near
-/// clamps and loads stay close to the uniform-strain calibration.
-pub const RING_TO_SHEAR: f64 = 8.0;
+/// Ring edge stiffness as a multiple of the diagonal stiffness. The
+/// rings' series compliance is compensated analytically, so this sets
+/// only how far non-uniform states (near clamps and loads) stray from the
+/// uniform-strain calibration, and how stiff the stiffest springs are.
+/// Two keeps the cantilever checks as accurate as eight did (within
+/// 0.02 % of each other at 50 rings) while almost doubling the stable step
+/// of the explicit integrators.
+pub const RING_TO_SHEAR: f64 = 2.0;
 
 /// How a rod's damping acts.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]

@@ -88,12 +88,6 @@ impl SparseLdl {
         }
     }
 
-    /// Number of stored entries of `L` (fill included).
-    #[must_use]
-    pub fn factor_nonzeros(&self) -> usize {
-        self.lp[self.n]
-    }
-
     /// Factors the values `ax` (same pattern as the symbolic analysis).
     pub fn factor(
         &mut self,
@@ -152,7 +146,7 @@ impl SparseLdl {
                 self.lx[end] = l_ki;
                 self.lnz[i] += 1;
             }
-            if !(self.d[k] > tol) {
+            if self.d[k].is_nan() || self.d[k] <= tol {
                 return Err(NotPositiveDefinite {
                     column: k,
                     pivot: self.d[k],

@@ -1,0 +1,131 @@
+//! End-to-end tests of the `rainbough` command: output format, exit codes.
+
+use std::process::{Command, Output};
+
+fn rainbough(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_rainbough"))
+        .args(args)
+        .output()
+        .expect("the binary runs")
+}
+
+fn last_json(out: &Output) -> serde_json::Value {
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let last = stdout.lines().last().expect("some output");
+    serde_json::from_str(last).unwrap_or_else(|e| panic!("last line is not JSON ({e}): {last}"))
+}
+
+#[test]
+fn bench_rod_sag_json_has_the_documented_keys() {
+    let out = rainbough(&[
+        "bench",
+        "rod",
+        "--mode",
+        "sag",
+        "--elements",
+        "20",
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v = last_json(&out);
+    for key in [
+        "mode",
+        "elements",
+        "dt",
+        "sim_time",
+        "wall_s",
+        "tip_deflection_m",
+        "reference",
+        "rel_error",
+    ] {
+        assert!(v.get(key).is_some(), "missing {key} in {v}");
+    }
+    assert_eq!(v["mode"], "sag");
+    assert_eq!(v["elements"], 20);
+    // The physics, not just the format: within 3 % of mu g L^4 / (8 EI).
+    assert!(v["rel_error"].as_f64().unwrap().abs() < 0.03, "{v}");
+}
+
+#[test]
+fn bench_rod_freq_reports_f1() {
+    let out = rainbough(&[
+        "bench",
+        "rod",
+        "--mode",
+        "freq",
+        "--elements",
+        "10",
+        "--time",
+        "0.5",
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v = last_json(&out);
+    let f1 = v["f1_hz"].as_f64().expect("f1_hz");
+    assert!((f1 - 8.19).abs() < 0.25, "{v}");
+    assert!(v.get("tip_deflection_m").is_none());
+}
+
+#[test]
+fn bad_values_exit_with_code_2_and_name_the_value() {
+    for (args, needle) in [
+        (vec!["bench", "rod", "--elements", "1"], "elements"),
+        (vec!["bench", "rod", "--dt", "0"], "dt"),
+        (vec!["bench", "rod", "--time", "-1"], "sim_time"),
+        (vec!["bench", "rod", "--damping", "-0.5"], "damping_ratio"),
+        (vec!["bench", "rod", "--integrator", "rk4"], "rk4"),
+        (vec!["bench", "rod", "--elements", "many"], "many"),
+    ] {
+        let out = rainbough(&args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(stderr.contains(needle), "{args:?}: {stderr}");
+        assert!(!stderr.contains("panicked"), "{stderr}");
+    }
+}
+
+#[test]
+fn a_blow_up_exits_with_code_1_and_says_what_to_do() {
+    let out = rainbough(&[
+        "bench",
+        "rod",
+        "--mode",
+        "freq",
+        "--integrator",
+        "explicit-euler",
+        "--time",
+        "0.5",
+    ]);
+    assert_eq!(out.status.code(), Some(1));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("unstable") && stderr.contains("backward-euler"),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn help_lists_the_commands() {
+    let out = rainbough(&["--help"]);
+    assert!(out.status.success());
+    assert!(String::from_utf8_lossy(&out.stdout).contains("bench"));
+    let out = rainbough(&["bench", "rod", "--help"]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    for word in [
+        "--mode",
+        "--elements",
+        "--integrator",
+        "--json",
+        "symplectic-euler",
+    ] {
+        assert!(text.contains(word), "help lacks {word}");
+    }
+}
