@@ -62,6 +62,10 @@ struct RodBench {
     /// How damping acts.
     #[arg(long, value_enum, default_value_t = DampingArg::Mass)]
     damping_model: DampingArg,
+    /// Take each explicit step as given, without substepping below the
+    /// stability limit (to find the largest stable step).
+    #[arg(long)]
+    no_substep: bool,
     /// Back spring ratio (0: off, as in a real beam).
     #[arg(long, default_value_t = 0.0)]
     back_springs: f64,
@@ -156,6 +160,7 @@ fn bench_rod(args: &RodBench) -> Result<(), Failure> {
         DampingArg::Mass => DampingModel::Mass,
     };
     cfg.back_spring_ratio = args.back_springs;
+    cfg.auto_substep = !args.no_substep;
     let result = run_cantilever(&cfg)
         .map_err(anyhow::Error::from)
         .with_context(|| {

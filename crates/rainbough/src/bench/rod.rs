@@ -88,6 +88,9 @@ pub struct CantileverConfig {
     pub dt: f64,
     /// Integrator.
     pub integrator: Integrator,
+    /// Whether explicit integrators substep below their stability limit
+    /// (default: true; off probes the limit).
+    pub auto_substep: bool,
 }
 
 impl CantileverConfig {
@@ -124,6 +127,7 @@ impl CantileverConfig {
                 _ => 1e-3,
             },
             integrator,
+            auto_substep: true,
         }
     }
 
@@ -213,6 +217,7 @@ pub fn build_cantilever(cfg: &CantileverConfig) -> Result<(RodSystem, RingId), R
         gravity,
         integrator: cfg.integrator,
         back_spring_ratio: cfg.back_spring_ratio,
+        auto_substep: cfg.auto_substep,
         ..RodParams::default()
     };
     let mut sys = RodSystem::new(params)?;

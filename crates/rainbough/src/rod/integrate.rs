@@ -384,7 +384,7 @@ impl RodSystem {
             });
         }
         let integrator = self.params.integrator;
-        let (substeps, h) = if integrator.is_explicit() {
+        let (substeps, h) = if integrator.is_explicit() && self.params.auto_substep {
             let limit = self.explicit_stability_limit() * self.params.explicit_safety;
             let needed = (dt / limit).ceil().max(1.0);
             if needed > f64::from(self.params.max_substeps) {

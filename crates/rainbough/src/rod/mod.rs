@@ -156,6 +156,10 @@ pub struct RodParams {
     /// Explicit integrators substep at this share of the estimated stability
     /// limit, dimensionless (default: 0.9).
     pub explicit_safety: f64,
+    /// Whether explicit integrators substep automatically below their
+    /// stability limit. Off, they take each step as given, stable or not:
+    /// for probing the limit, or for reproducing a fixed step (default: on).
+    pub auto_substep: bool,
     /// Most substeps an explicit integrator may take for one step before the
     /// step is refused as too stiff for it (default: 1_000_000).
     pub max_substeps: u32,
@@ -171,6 +175,7 @@ impl Default for RodParams {
             integrator: Integrator::BackwardEuler,
             back_spring_ratio: 0.0,
             explicit_safety: 0.9,
+            auto_substep: true,
             max_substeps: 1_000_000,
             max_strain: 0.5,
         }
