@@ -11,4 +11,7 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod bench;
+pub mod leaf;
+pub mod mesh;
 pub mod rod;
+pub mod skeleton;

@@ -404,6 +404,59 @@ impl RodSystem {
         Ok(rod_id)
     }
 
+    /// Adds free nodes rigidly joined to a ring: each new node is linked to
+    /// every node of the ring and to every other new node by a spring of
+    /// `stiffness` (N/m). With three new nodes that is 12 links for the 12
+    /// internal degrees of freedom of six nodes, so the assembly is rigid.
+    /// The links belong to `rod` (for damping); back springs anchor the
+    /// new nodes like that rod's own. `points` are rest positions (m) and
+    /// masses (kg).
+    pub fn add_rigid_attachment(
+        &mut self,
+        ring: RingId,
+        rod: RodId,
+        points: &[(DVec3, f64)],
+        stiffness: f64,
+    ) -> Result<Vec<NodeId>, RodError> {
+        let ring_nodes = self.ring_nodes(ring)?;
+        self.rod(rod)?;
+        material::positive("attachment stiffness", stiffness)?;
+        let mut ids = Vec::with_capacity(points.len());
+        for &(p, m) in points {
+            if !p.is_finite() {
+                return Err(RodError::InvalidParameter {
+                    field: "attachment point",
+                    value: f64::NAN,
+                    expected: "finite coordinates",
+                });
+            }
+            material::positive("attachment mass", m)?;
+            let id = NodeId(self.positions.len() as u32);
+            self.positions.push(p);
+            self.velocities.push(DVec3::ZERO);
+            self.masses.push(m);
+            self.inv_masses.push(1.0 / m);
+            self.rest_positions.push(p);
+            self.external.push(DVec3::ZERO);
+            self.anchors.push(Some(BackAnchor { rod, local: p }));
+            self.back_stiffness.push(0.0);
+            self.back_damping.push(0.0);
+            self.mass_damping.push(0.0);
+            ids.push(id);
+        }
+        for (i, &a) in ids.iter().enumerate() {
+            for &b in ring_nodes.iter().chain(&ids[i + 1..]) {
+                let l0 = (self.positions[b.0 as usize] - self.positions[a.0 as usize]).length();
+                self.springs
+                    .push(a.0, b.0, l0, stiffness, SpringKind::Attachment);
+                self.spring_rod.push(rod);
+            }
+        }
+        self.update_damping_and_back_springs();
+        self.cache = super::integrate::Cache::default();
+        Ok(ids)
+    }
+
     fn push_spring(&mut self, a: NodeId, b: NodeId, stiffness: f64, kind: SpringKind) {
         let l0 = (self.positions[b.0 as usize] - self.positions[a.0 as usize]).length();
         self.springs.push(a.0, b.0, l0, stiffness, kind);

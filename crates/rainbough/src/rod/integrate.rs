@@ -147,6 +147,20 @@ impl Implicit {
         let nnodes = sys.positions.len();
         let mut node_block = vec![NONE; nnodes];
         let mut block_node = Vec::new();
+        // Nodes in no ring (rigid attachments such as leaves) first: each
+        // couples to one ring only, so eliminating them early adds no fill.
+        let mut in_ring = vec![false; nnodes];
+        for ring in &sys.ring_nodes {
+            for n in ring {
+                in_ring[n.0 as usize] = true;
+            }
+        }
+        for i in 0..nnodes {
+            if !in_ring[i] && sys.inv_masses[i] != 0.0 {
+                node_block[i] = block_node.len();
+                block_node.push(i);
+            }
+        }
         for r in post {
             let rod = &sys.rods[r];
             let own = match rod.root {

@@ -19,6 +19,8 @@ pub enum SpringKind {
     Shear,
     /// Bending (flexion) `S_fl`: a node to the same node two rings further.
     Flexion,
+    /// A stiff link of a rigid attachment (a leaf's nodes to its ring).
+    Attachment,
 }
 
 /// All springs of a system.

@@ -1,0 +1,247 @@
+//! Wavefront OBJ loading (through `tobj`), with checks that name the line.
+
+use std::path::Path;
+
+use glam::DVec3;
+
+use super::{MeshError, MeshImport, TriMesh};
+
+/// One object, group or material run of a file.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MeshPart {
+    /// Object or group name.
+    pub name: String,
+    /// Material name, if the file's MTL names one.
+    pub material: Option<String>,
+    /// Triangles after triangulation.
+    pub triangles: usize,
+    /// Whether it was taken as foliage.
+    pub foliage: bool,
+}
+
+/// A mesh file split into bark and foliage, in world coordinates.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LoadedMesh {
+    /// The file, as given.
+    pub path: String,
+    /// Bark (branch) triangles.
+    pub bark: TriMesh,
+    /// Foliage triangles (may be empty).
+    pub foliage: TriMesh,
+    /// The parts of the file.
+    pub parts: Vec<MeshPart>,
+    /// `v` lines in the file.
+    pub file_vertices: usize,
+    /// `f` lines in the file.
+    pub file_faces: usize,
+}
+
+/// Checks what `tobj` reports only vaguely: non-finite coordinates and face
+/// indices out of range, with the line that has them.
+fn prescan(path: &str, text: &str) -> Result<(usize, usize), MeshError> {
+    let mut vertices = 0usize;
+    let mut faces = 0usize;
+    for (n, raw) in text.lines().enumerate() {
+        let line = raw.trim_start();
+        let mut words = line.split_whitespace();
+        match words.next() {
+            Some("v") => {
+                vertices += 1;
+                let coords: Vec<f64> = words
+                    .take(3)
+                    .filter_map(|w| w.parse::<f64>().ok())
+                    .collect();
+                if coords.len() < 3 || coords.iter().any(|c| !c.is_finite()) {
+                    return Err(MeshError::NonFinite {
+                        path: path.to_string(),
+                        line: n + 1,
+                        vertex: vertices,
+                    });
+                }
+            }
+            Some("f") => {
+                faces += 1;
+                for w in words {
+                    let first = w.split('/').next().unwrap_or("");
+                    let Ok(i) = first.parse::<i64>() else {
+                        return Err(MeshError::Parse {
+                            path: path.to_string(),
+                            message: format!("line {}: face vertex {w:?} is not an index", n + 1),
+                        });
+                    };
+                    let resolved = if i < 0 { vertices as i64 + i + 1 } else { i };
+                    if resolved < 1 || resolved > vertices as i64 {
+                        return Err(MeshError::IndexOutOfRange {
+                            path: path.to_string(),
+                            line: n + 1,
+                            index: i,
+                            count: vertices,
+                        });
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+    Ok((vertices, faces))
+}
+
+/// Loads an OBJ file: triangulates, converts to the world with `import`,
+/// and splits bark from foliage by part names.
+pub fn load_obj(path: impl AsRef<Path>, import: &MeshImport) -> Result<LoadedMesh, MeshError> {
+    let path = path.as_ref();
+    let shown = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|source| MeshError::Io {
+        path: shown.clone(),
+        source,
+    })?;
+    let (file_vertices, file_faces) = prescan(&shown, &text)?;
+    if file_faces == 0 {
+        return Err(MeshError::NoFaces {
+            path: shown,
+            what: "",
+            hint: String::new(),
+        });
+    }
+    let options = tobj::LoadOptions {
+        triangulate: true,
+        single_index: true,
+        ..tobj::LoadOptions::default()
+    };
+    let (models, materials) = tobj::load_obj(path, &options).map_err(|e| MeshError::Parse {
+        path: shown.clone(),
+        message: e.to_string(),
+    })?;
+    // A missing MTL file only costs the material names.
+    let materials = materials.unwrap_or_default();
+    let mut bark = TriMesh::default();
+    let mut foliage = TriMesh::default();
+    let mut parts = Vec::new();
+    for model in &models {
+        let m = &model.mesh;
+        let material = m
+            .material_id
+            .and_then(|i| materials.get(i))
+            .map(|mat| mat.name.clone());
+        let is_foliage = import.is_foliage(&model.name)
+            || material.as_deref().is_some_and(|n| import.is_foliage(n));
+        let positions: Vec<DVec3> = m
+            .positions
+            .chunks_exact(3)
+            .map(|c| {
+                import.to_world(DVec3::new(
+                    f64::from(c[0]),
+                    f64::from(c[1]),
+                    f64::from(c[2]),
+                ))
+            })
+            .collect();
+        let uvs: Vec<[f64; 2]> = if m.texcoords.len() / 2 == positions.len() {
+            m.texcoords
+                .chunks_exact(2)
+                .map(|c| [f64::from(c[0]), f64::from(c[1])])
+                .collect()
+        } else {
+            Vec::new()
+        };
+        let triangles: Vec<[u32; 3]> = m
+            .indices
+            .chunks_exact(3)
+            .map(|c| [c[0], c[1], c[2]])
+            .collect();
+        // A part with vertices but no faces (an OBJ "g default" that only
+        // declares vertices) is not a part.
+        if triangles.is_empty() {
+            continue;
+        }
+        parts.push(MeshPart {
+            name: model.name.clone(),
+            material,
+            triangles: triangles.len(),
+            foliage: is_foliage,
+        });
+        let part = TriMesh {
+            positions,
+            uvs,
+            triangles,
+        };
+        if is_foliage {
+            foliage.append(&part);
+        } else {
+            bark.append(&part);
+        }
+    }
+    if bark.triangles.is_empty() {
+        let names: Vec<String> = parts.iter().map(|p| p.name.clone()).collect();
+        return Err(MeshError::NoFaces {
+            path: shown,
+            what: "bark",
+            hint: format!(
+                ": every part was taken as foliage ({}); change `foliage_names` in the scene's [branch.mesh]",
+                names.join(", ")
+            ),
+        });
+    }
+    // Drop vertices no triangle uses (tobj keeps a group's declared
+    // vertices even when another group's faces use them).
+    compact(&mut bark);
+    compact(&mut foliage);
+    Ok(LoadedMesh {
+        path: shown,
+        bark,
+        foliage,
+        parts,
+        file_vertices,
+        file_faces,
+    })
+}
+
+/// Removes unreferenced vertices.
+fn compact(mesh: &mut TriMesh) {
+    let mut map = vec![u32::MAX; mesh.positions.len()];
+    let mut positions = Vec::new();
+    let mut uvs = Vec::new();
+    for t in &mut mesh.triangles {
+        for i in t.iter_mut() {
+            let old = *i as usize;
+            if map[old] == u32::MAX {
+                map[old] = positions.len() as u32;
+                positions.push(mesh.positions[old]);
+                if !mesh.uvs.is_empty() {
+                    uvs.push(mesh.uvs[old]);
+                }
+            }
+            *i = map[old];
+        }
+    }
+    mesh.positions = positions;
+    mesh.uvs = uvs;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn prescan_names_the_line() {
+        let text = "v 0 0 0\nv 1 0 0\nv nan 1 0\nf 1 2 3\n";
+        match prescan("x.obj", text) {
+            Err(MeshError::NonFinite {
+                line: 3, vertex: 3, ..
+            }) => {}
+            other => panic!("{other:?}"),
+        }
+        let text = "v 0 0 0\nv 1 0 0\nv 0 1 0\n# c\nf 1 2 4\n";
+        match prescan("x.obj", text) {
+            Err(MeshError::IndexOutOfRange {
+                line: 5,
+                index: 4,
+                count: 3,
+                ..
+            }) => {}
+            other => panic!("{other:?}"),
+        }
+        let text = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf -3 -2 -1\n";
+        assert_eq!(prescan("x.obj", text).unwrap(), (3, 1));
+    }
+}

@@ -1,0 +1,511 @@
+//! Skeletons: the polylines with radii that rods are built on, extracted
+//! from a branch mesh or generated procedurally (SPEC.md section 2,
+//! "Skeleton from a mesh").
+//!
+//! Extraction clusters the mesh's distinct vertices with seeded K-means;
+//! the cluster centres are the skeleton points. A minimum spanning tree
+//! over the centres, rooted at the lowest one, orders them: a chain follows
+//! the largest subtree at each fork and every other branch of the fork
+//! starts a child rod attached there. The radius of a point is the mean
+//! distance of its cluster's vertices from the local axis.
+//!
+//! [`skin`] binds mesh vertices to rings; [`procedural`] grows branches.
+
+mod kmeans;
+pub mod procedural;
+pub mod skin;
+
+use glam::DVec3;
+use rand::SeedableRng;
+use rand_pcg::Pcg64;
+use serde::{Deserialize, Serialize};
+
+use crate::rod::{RodError, RodId, RodMaterial, RodSpec, RodSystem};
+
+pub use kmeans::{Clusters, kmeans};
+
+/// Errors of skeleton extraction.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum SkeletonError {
+    /// The mesh cannot give a skeleton.
+    #[error("cannot extract a skeleton: {0}")]
+    Unusable(String),
+    /// A parameter is out of range.
+    #[error("invalid skeleton.{field}: {value} (expected {expected})")]
+    InvalidParameter {
+        /// Field name.
+        field: &'static str,
+        /// Value given.
+        value: f64,
+        /// What is allowed.
+        expected: &'static str,
+    },
+}
+
+/// Fewest distinct vertices per cluster: a cluster must span a whole
+/// cross-section for its centre to lie on the axis, and the coarsest
+/// cross-section of a low-poly branch is a square (a box trunk).
+const MIN_VERTICES_PER_CLUSTER: usize = 4;
+
+/// Clusters of the pilot pass that estimates length and girth.
+const PILOT_CLUSTERS: usize = 4;
+
+/// Fewest distinct vertices a mesh needs for a skeleton (two clusters).
+pub const MIN_SKELETON_VERTICES: usize = 2 * MIN_VERTICES_PER_CLUSTER;
+
+/// A mesh whose extent along its main axis is below this multiple of its
+/// mean radius is too round to be a branch.
+const MIN_SLENDERNESS: f64 = 2.0;
+
+/// How to extract a skeleton.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SkeletonParams {
+    /// Target distance between skeleton points, m; none derives it as
+    /// three times the mesh's mean radius, where the rod calibration is
+    /// exact in all of EA, EI and GJ (default: none).
+    pub ring_spacing: Option<f64>,
+    /// Number of clusters, overriding `ring_spacing` (default: none).
+    pub clusters: Option<usize>,
+    /// Lloyd iterations of K-means at most (default: 100).
+    pub iterations: usize,
+}
+
+impl Default for SkeletonParams {
+    fn default() -> Self {
+        Self {
+            ring_spacing: None,
+            clusters: None,
+            iterations: 100,
+        }
+    }
+}
+
+/// One rod of a skeleton.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SkeletonRod {
+    /// Points from root to tip, m.
+    pub points: Vec<DVec3>,
+    /// Radius at each point, m.
+    pub radii: Vec<f64>,
+    /// Parent rod and the index of the parent's point this rod starts at;
+    /// none for the root rod.
+    pub parent: Option<(usize, usize)>,
+}
+
+/// A tree of rods; parents come before their children.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Skeleton {
+    /// The rods.
+    pub rods: Vec<SkeletonRod>,
+}
+
+impl Skeleton {
+    /// Total length of all rods, m.
+    #[must_use]
+    pub fn length(&self) -> f64 {
+        self.rods
+            .iter()
+            .map(|r| {
+                r.points
+                    .windows(2)
+                    .map(|w| (w[1] - w[0]).length())
+                    .sum::<f64>()
+            })
+            .sum()
+    }
+
+    /// Number of points (a child's first point, shared with its parent,
+    /// counted once).
+    #[must_use]
+    pub fn point_count(&self) -> usize {
+        self.rods
+            .iter()
+            .map(|r| r.points.len() - usize::from(r.parent.is_some()))
+            .sum()
+    }
+
+    /// Builds the rods into a system (the root clamped), in order, and
+    /// returns their handles. `material` gives each rod's material from
+    /// its index and depth (0 for the root rod).
+    pub fn build(
+        &self,
+        system: &mut RodSystem,
+        material: impl Fn(usize, usize) -> RodMaterial,
+    ) -> Result<Vec<RodId>, RodError> {
+        let mut ids: Vec<RodId> = Vec::with_capacity(self.rods.len());
+        let mut depth = vec![0usize; self.rods.len()];
+        for (i, rod) in self.rods.iter().enumerate() {
+            if let Some((p, _)) = rod.parent {
+                depth[i] = depth[p] + 1;
+            }
+            let mut spec = RodSpec {
+                skeleton: rod.points.clone(),
+                radii: rod.radii.clone(),
+                material: material(i, depth[i]),
+                root: crate::rod::RodRoot::Clamped,
+                springs: None,
+            };
+            if let Some((p, at)) = rod.parent {
+                let ring = system.rod(ids[p])?.rings[at];
+                spec = spec.attached_to(ring);
+            }
+            ids.push(system.add_rod(spec)?);
+        }
+        Ok(ids)
+    }
+}
+
+/// Extracts a skeleton from the distinct vertices of a branch mesh.
+pub fn extract(
+    points: &[DVec3],
+    params: &SkeletonParams,
+    seed: u64,
+) -> Result<Skeleton, SkeletonError> {
+    if let Some(s) = params.ring_spacing
+        && !(s.is_finite() && s > 0.0)
+    {
+        return Err(SkeletonError::InvalidParameter {
+            field: "ring_spacing",
+            value: s,
+            expected: "a finite length > 0 m",
+        });
+    }
+    if points.len() < MIN_SKELETON_VERTICES {
+        return Err(SkeletonError::Unusable(format!(
+            "the mesh has {} distinct vertices, at least {MIN_SKELETON_VERTICES} are needed",
+            points.len()
+        )));
+    }
+    let max_k = points.len() / MIN_VERTICES_PER_CLUSTER;
+    if let Some(k) = params.clusters
+        && !(2..=max_k).contains(&k)
+    {
+        return Err(SkeletonError::InvalidParameter {
+            field: "clusters",
+            value: k as f64,
+            expected: "at least 2 and at most a quarter of the mesh's distinct vertices",
+        });
+    }
+    let mut rng = Pcg64::seed_from_u64(seed);
+    let k = match params.clusters {
+        Some(k) => k,
+        None => {
+            // A pilot of a few long clusters estimates the mean radius (a
+            // cluster shorter than the branch is thick would split the
+            // cross-section) and the length: k centres of a chain sit half a
+            // cluster in from each end, so their tree is (k - 1) / k of it.
+            let pilot_k = PILOT_CLUSTERS.min(max_k);
+            let pilot = kmeans(points, pilot_k, params.iterations, &mut rng);
+            let tree = spanning_tree(&pilot.centres);
+            let k0 = pilot.centres.len().max(2) as f64;
+            let length: f64 = tree
+                .iter()
+                .map(|&(a, b)| (pilot.centres[a] - pilot.centres[b]).length())
+                .sum::<f64>()
+                * k0
+                / (k0 - 1.0);
+            let radius = mean_cluster_radius(points, &pilot);
+            let spacing = params
+                .ring_spacing
+                .unwrap_or(3.0 * radius)
+                .max(2.0 * radius);
+            ((length / spacing).round() as usize + 1).clamp(2, max_k)
+        }
+    };
+    let clusters = kmeans(points, k, params.iterations, &mut rng);
+    let skeleton = order(points, &clusters)?;
+    let radius = mean_cluster_radius(points, &clusters);
+    let extent = main_extent(points);
+    if extent < MIN_SLENDERNESS * radius {
+        return Err(SkeletonError::Unusable(format!(
+            "the mesh is too round for a branch: it spans {extent:.4} along its main axis for a mean radius of \
+             {radius:.4} (at least {MIN_SLENDERNESS} radii expected)"
+        )));
+    }
+    Ok(skeleton)
+}
+
+/// Extent of the points along their principal axis (power iteration on the
+/// covariance).
+fn main_extent(points: &[DVec3]) -> f64 {
+    let mean = points.iter().copied().sum::<DVec3>() / points.len() as f64;
+    let mut cov = glam::DMat3::ZERO;
+    for p in points {
+        let d = *p - mean;
+        cov += glam::DMat3::from_cols(d * d.x, d * d.y, d * d.z);
+    }
+    let mut axis = DVec3::new(0.577, 0.578, 0.579);
+    for _ in 0..50 {
+        let next = cov * axis;
+        if next.length() == 0.0 {
+            return 0.0;
+        }
+        axis = next.normalize();
+    }
+    let (lo, hi) = points
+        .iter()
+        .map(|p| (*p - mean).dot(axis))
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), t| {
+            (a.min(t), b.max(t))
+        });
+    hi - lo
+}
+
+/// Mean distance of points from their cluster centre, taken across the
+/// cluster's own principal direction (so elongated clusters measure their
+/// girth, not their length).
+fn mean_cluster_radius(points: &[DVec3], clusters: &Clusters) -> f64 {
+    let k = clusters.centres.len();
+    let mut members: Vec<Vec<DVec3>> = vec![Vec::new(); k];
+    for (p, &l) in points.iter().zip(&clusters.labels) {
+        members[l].push(*p - clusters.centres[l]);
+    }
+    let mut total = 0.0;
+    let mut n = 0usize;
+    for m in &members {
+        let axis = principal_axis(m);
+        for d in m {
+            total += (*d - axis * d.dot(axis)).length();
+            n += 1;
+        }
+    }
+    total / n.max(1) as f64
+}
+
+fn principal_axis(offsets: &[DVec3]) -> DVec3 {
+    let mut cov = glam::DMat3::ZERO;
+    for d in offsets {
+        cov += glam::DMat3::from_cols(*d * d.x, *d * d.y, *d * d.z);
+    }
+    let mut axis = DVec3::new(0.3, 0.5, 0.8).normalize();
+    for _ in 0..30 {
+        let next = cov * axis;
+        if next.length_squared() == 0.0 {
+            return DVec3::Z;
+        }
+        axis = next.normalize();
+    }
+    axis
+}
+
+/// Prim's minimum spanning tree over `centres` (complete graph); returns
+/// its edges.
+fn spanning_tree(centres: &[DVec3]) -> Vec<(usize, usize)> {
+    let n = centres.len();
+    let mut in_tree = vec![false; n];
+    let mut best = vec![(f64::INFINITY, usize::MAX); n];
+    let mut edges = Vec::with_capacity(n.saturating_sub(1));
+    let mut current = 0;
+    in_tree[0] = true;
+    for _ in 1..n {
+        for j in 0..n {
+            if !in_tree[j] {
+                let d = centres[current].distance_squared(centres[j]);
+                if d < best[j].0 {
+                    best[j] = (d, current);
+                }
+            }
+        }
+        let next = (0..n)
+            .filter(|&j| !in_tree[j])
+            .min_by(|&a, &b| best[a].0.total_cmp(&best[b].0))
+            .expect("a node left");
+        in_tree[next] = true;
+        edges.push((best[next].1, next));
+        current = next;
+    }
+    edges
+}
+
+/// Orders cluster centres into rods along their spanning tree.
+fn order(points: &[DVec3], clusters: &Clusters) -> Result<Skeleton, SkeletonError> {
+    let c = &clusters.centres;
+    let n = c.len();
+    if n < 2 {
+        return Err(SkeletonError::Unusable(
+            "the vertices form a single cluster; the mesh is too small for a skeleton".into(),
+        ));
+    }
+    let mut adj = vec![Vec::new(); n];
+    for (a, b) in spanning_tree(c) {
+        adj[a].push(b);
+        adj[b].push(a);
+    }
+    // Root: the centre nearest the lowest vertex (the base of the branch).
+    let lowest = points
+        .iter()
+        .copied()
+        .min_by(|a, b| a.z.total_cmp(&b.z))
+        .expect("points");
+    let root = (0..n)
+        .min_by(|&a, &b| {
+            c[a].distance_squared(lowest)
+                .total_cmp(&c[b].distance_squared(lowest))
+        })
+        .expect("centres");
+    // Parent links and subtree sizes.
+    let mut parent = vec![usize::MAX; n];
+    let mut order = vec![root];
+    parent[root] = root;
+    let mut i = 0;
+    while i < order.len() {
+        let u = order[i];
+        for &v in &adj[u] {
+            if parent[v] == usize::MAX {
+                parent[v] = u;
+                order.push(v);
+            }
+        }
+        i += 1;
+    }
+    let mut size = vec![1usize; n];
+    for &u in order.iter().rev() {
+        if u != root {
+            size[parent[u]] += size[u];
+        }
+    }
+    let children = |u: usize| -> Vec<usize> {
+        let mut ch: Vec<usize> = adj[u]
+            .iter()
+            .copied()
+            .filter(|&v| parent[v] == u && v != root)
+            .collect();
+        // Largest subtree first: the main axis continues there.
+        ch.sort_by(|&a, &b| size[b].cmp(&size[a]).then(a.cmp(&b)));
+        ch
+    };
+    // Walk chains: (start centre, parent rod and point index).
+    // Where a rod hangs: parent rod and point index.
+    type Attach = Option<(usize, usize)>;
+    let mut rods: Vec<(Vec<usize>, Attach)> = Vec::new();
+    let mut pending: Vec<(usize, Attach, Option<usize>)> = vec![(root, None, None)];
+    while let Some((start, attach, fork)) = pending.pop() {
+        let mut chain: Vec<usize> = fork.into_iter().collect();
+        let mut u = start;
+        let rod_index = rods.len();
+        loop {
+            chain.push(u);
+            let ch = children(u);
+            if ch.is_empty() {
+                break;
+            }
+            let at = chain.len() - 1;
+            for &side in ch.iter().skip(1).rev() {
+                pending.push((side, Some((rod_index, at)), Some(u)));
+            }
+            u = ch[0];
+        }
+        rods.push((chain, attach));
+    }
+    // Children must come after parents: they do, since a rod is pushed
+    // before anything that hangs off it is popped.
+    let radius_of = |j: usize, tangent: DVec3| -> f64 {
+        let mut sum = 0.0;
+        let mut count = 0usize;
+        for (p, &l) in points.iter().zip(&clusters.labels) {
+            if l == j {
+                let d = *p - c[j];
+                sum += (d - tangent * d.dot(tangent)).length();
+                count += 1;
+            }
+        }
+        sum / count.max(1) as f64
+    };
+    let mut out = Vec::with_capacity(rods.len());
+    for (chain, attach) in rods {
+        if chain.len() < 2 {
+            continue;
+        }
+        let pts: Vec<DVec3> = chain.iter().map(|&j| c[j]).collect();
+        let m = pts.len();
+        let mut radii = Vec::with_capacity(m);
+        for (k, &j) in chain.iter().enumerate() {
+            let prev = pts[k.saturating_sub(1)];
+            let next = pts[(k + 1).min(m - 1)];
+            let t = (next - prev).normalize_or_zero();
+            radii.push(radius_of(j, t).max(f64::MIN_POSITIVE));
+        }
+        if attach.is_some() {
+            // The fork point's cluster belongs to the parent: use the
+            // child's own girth next to it.
+            radii[0] = radii[1].min(radii[0]);
+        }
+        out.push(SkeletonRod {
+            points: pts,
+            radii,
+            parent: attach,
+        });
+    }
+    straighten_turns(&mut out);
+    Ok(Skeleton { rods: out })
+}
+
+/// Drops interior points where a chain turns back by more than 100
+/// degrees (a K-means artefact at tips and forks), keeping fork points.
+fn straighten_turns(rods: &mut [SkeletonRod]) {
+    let forks: Vec<(usize, usize)> = rods.iter().filter_map(|r| r.parent).collect();
+    for (ri, rod) in rods.iter_mut().enumerate() {
+        let mut k = 1;
+        while k + 1 < rod.points.len() {
+            let d0 = (rod.points[k] - rod.points[k - 1]).normalize();
+            let d1 = (rod.points[k + 1] - rod.points[k]).normalize();
+            let is_fork = forks.contains(&(ri, k));
+            if d0.dot(d1) < (100f64).to_radians().cos() && !is_fork && rod.points.len() > 2 {
+                rod.points.remove(k);
+                rod.radii.remove(k);
+            } else {
+                k += 1;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tube(length: f64, radius: f64, loops: usize, sides: usize) -> Vec<DVec3> {
+        let mut pts = Vec::new();
+        for i in 0..loops {
+            let z = length * i as f64 / (loops - 1) as f64;
+            for s in 0..sides {
+                let a = std::f64::consts::TAU * s as f64 / sides as f64;
+                pts.push(DVec3::new(radius * a.cos(), radius * a.sin(), z));
+            }
+        }
+        pts
+    }
+
+    #[test]
+    fn spanning_tree_of_a_line_is_the_line() {
+        let c: Vec<DVec3> = (0..5).map(|i| DVec3::X * i as f64).collect();
+        let mut e = spanning_tree(&c);
+        e.sort();
+        assert_eq!(e, vec![(0, 1), (1, 2), (2, 3), (3, 4)]);
+    }
+
+    #[test]
+    fn tube_gives_one_rod_with_its_radius() {
+        let pts = tube(1.0, 0.05, 41, 12);
+        let s = extract(&pts, &SkeletonParams::default(), 7).unwrap();
+        assert_eq!(
+            s.rods.len(),
+            1,
+            "{:?}",
+            s.rods.iter().map(|r| r.points.len()).collect::<Vec<_>>()
+        );
+        let r = &s.rods[0];
+        let mean_r = r.radii.iter().sum::<f64>() / r.radii.len() as f64;
+        assert!((mean_r / 0.05 - 1.0).abs() < 0.05, "{mean_r}");
+    }
+
+    #[test]
+    fn too_few_vertices_is_refused() {
+        let pts: Vec<DVec3> = (0..7).map(|i| DVec3::new(i as f64, 0.0, 0.0)).collect();
+        assert!(matches!(
+            extract(&pts, &SkeletonParams::default(), 1),
+            Err(SkeletonError::Unusable(_))
+        ));
+    }
+}
