@@ -4,13 +4,18 @@
 //! Exit codes: 0 success, 1 the simulation failed (for example it became
 //! unstable), 2 bad input (arguments, parameters, files).
 
+use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::Context;
 use clap::builder::{PossibleValuesParser, TypedValueParser};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use rainbough::bench::rod::{CantileverConfig, CantileverMode, CantileverResult, run_cantilever};
+use rainbough::mesh::{MeshImport, Unit, UpAxis};
 use rainbough::rod::{DampingModel, Integrator, RodError};
+use rainbough::run::{RunError, RunOptions};
+use rainbough::scene::{BranchSource, MeshBranch, STARTER, Scene, SceneError, builtin};
+use rainbough::world::{World, WorldError};
 
 /// Rain on tree branches: a physically based simulator of branches,
 /// petioles, leaves and the water on them.
@@ -23,9 +28,88 @@ struct Cli {
 
 #[derive(Subcommand, Debug)]
 enum Command {
+    /// Simulate a scene and write its frames and summary (without a scene,
+    /// the built-in default scene).
+    Run(RunArgs),
+    /// Check a scene and print what it builds (rods, rings, nodes, springs,
+    /// leaves, mesh vertices and facets, grid sizes, memory).
+    Validate(ValidateArgs),
+    /// Write a commented starter scene.
+    Init(InitArgs),
+    /// List the built-in scenes.
+    Scenes,
     /// Run a benchmark with a known answer and print what it measured.
     #[command(subcommand)]
     Bench(BenchCommand),
+}
+
+/// Which scene: a file, a built-in, or a bare mesh.
+#[derive(Args, Debug)]
+struct SceneArgs {
+    /// Scene file (TOML).
+    scene: Option<PathBuf>,
+    /// A built-in scene (see `rainbough scenes`).
+    #[arg(long, conflicts_with_all = ["scene", "mesh"])]
+    builtin: Option<String>,
+    /// A bare branch mesh (OBJ), with default leaves and settings.
+    #[arg(long, conflicts_with = "scene")]
+    mesh: Option<PathBuf>,
+    /// Up axis of --mesh.
+    #[arg(long, value_enum, default_value_t = UpArg::Y, requires = "mesh")]
+    up: UpArg,
+    /// Length unit of --mesh.
+    #[arg(long, value_enum, default_value_t = UnitArg::M, requires = "mesh")]
+    unit: UnitArg,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum UpArg {
+    Y,
+    Z,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum UnitArg {
+    M,
+    Cm,
+    Mm,
+}
+
+#[derive(Args, Debug)]
+struct RunArgs {
+    #[command(flatten)]
+    scene: SceneArgs,
+    /// Output folder [default: the scene's output.dir, "out"].
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Simulated time in seconds, overriding the scene.
+    #[arg(long)]
+    duration: Option<f64>,
+    /// Seed, overriding the scene.
+    #[arg(long)]
+    seed: Option<u64>,
+    /// No progress bar.
+    #[arg(long, short)]
+    quiet: bool,
+}
+
+#[derive(Args, Debug)]
+struct ValidateArgs {
+    #[command(flatten)]
+    scene: SceneArgs,
+    /// Print one JSON object as the last line.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Args, Debug)]
+struct InitArgs {
+    /// Where to write it.
+    #[arg(default_value = "scene.toml")]
+    path: PathBuf,
+    /// Overwrite an existing file.
+    #[arg(long)]
+    force: bool,
 }
 
 #[derive(Subcommand, Debug)]
@@ -111,7 +195,10 @@ impl From<anyhow::Error> for Failure {
                         | RodError::Skeleton(_)
                         | RodError::NoSuch { .. }
                 )
-            )
+            ) || e.downcast_ref::<SceneError>().is_some()
+                || e.downcast_ref::<WorldError>().is_some_and(WorldError::is_bad_input)
+                || matches!(e.downcast_ref::<RunError>(), Some(RunError::World(w)) if w.is_bad_input())
+                || e.downcast_ref::<BadInput>().is_some()
         });
         Self {
             code: if bad_input { 2 } else { 1 },
@@ -131,10 +218,188 @@ fn main() -> ExitCode {
     }
 }
 
+/// Bad input found by the command line itself.
+#[derive(Debug)]
+struct BadInput(String);
+
+impl std::fmt::Display for BadInput {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for BadInput {}
+
 fn run(cli: Cli) -> Result<(), Failure> {
     match cli.command {
+        Command::Run(args) => run_scene(&args),
+        Command::Validate(args) => validate(&args),
+        Command::Init(args) => init(&args),
+        Command::Scenes => {
+            for (name, about) in builtin::BUILTIN {
+                println!("{name:<12} {about}");
+            }
+            Ok(())
+        }
         Command::Bench(BenchCommand::Rod(args)) => bench_rod(&args),
     }
+}
+
+/// The scene the arguments name, and how to name it in messages.
+fn load_scene(args: &SceneArgs) -> Result<(Scene, String), Failure> {
+    if let Some(path) = &args.scene {
+        let scene = Scene::load(path).map_err(anyhow::Error::from)?;
+        return Ok((scene, path.display().to_string()));
+    }
+    if let Some(path) = &args.mesh {
+        let mut scene = builtin::builtin("default").map_err(anyhow::Error::from)?;
+        scene.name = path
+            .file_stem()
+            .map_or("mesh".into(), |s| s.to_string_lossy().into_owned());
+        scene.branch.source = BranchSource::Mesh(MeshBranch {
+            file: path.clone(),
+            import: MeshImport {
+                up: match args.up {
+                    UpArg::Y => UpAxis::Y,
+                    UpArg::Z => UpAxis::Z,
+                },
+                unit: match args.unit {
+                    UnitArg::M => Unit::M,
+                    UnitArg::Cm => Unit::Cm,
+                    UnitArg::Mm => Unit::Mm,
+                },
+                ..MeshImport::default()
+            },
+            skeleton: Default::default(),
+        });
+        return Ok((scene, path.display().to_string()));
+    }
+    let name = args.builtin.as_deref().unwrap_or("default");
+    let scene = builtin::builtin(name).map_err(anyhow::Error::from)?;
+    Ok((scene, format!("built-in scene {name}")))
+}
+
+fn validate(args: &ValidateArgs) -> Result<(), Failure> {
+    let (scene, origin) = load_scene(&args.scene)?;
+    let world = World::build(&scene, &origin).map_err(anyhow::Error::from)?;
+    let c = world.counts();
+    let model = &world.model;
+    println!("{origin}: valid");
+    println!(
+        "  preset {:?}, integrator {}",
+        model.preset,
+        model.integrator.name()
+    );
+    println!(
+        "  rods {} ({} petioles), rings {}, nodes {}, springs {} (+{} back springs)",
+        c.rods, c.petioles, c.rings, c.nodes, c.springs, c.back_springs
+    );
+    println!("  leaves {}, grid sizes {:?}", c.leaves, c.grid_sizes);
+    println!("  mesh vertices {}, facets {}", c.vertices, c.facets);
+    println!(
+        "  memory estimate {:.1} MiB",
+        c.memory_estimate_bytes as f64 / f64::from(1 << 20)
+    );
+    if args.json {
+        let v = serde_json::json!({
+            "scene": scene.name,
+            "rods": c.rods,
+            "petioles": c.petioles,
+            "rings": c.rings,
+            "nodes": c.nodes,
+            "springs": c.springs,
+            "back_springs": c.back_springs,
+            "leaves": c.leaves,
+            "vertices": c.vertices,
+            "facets": c.facets,
+            "grid_sizes": c.grid_sizes,
+            "memory_estimate_bytes": c.memory_estimate_bytes,
+        });
+        println!("{v}");
+    }
+    Ok(())
+}
+
+fn init(args: &InitArgs) -> Result<(), Failure> {
+    if args.path.exists() && !args.force {
+        return Err(anyhow::Error::new(BadInput(format!(
+            "{} exists; pass --force to overwrite it",
+            args.path.display()
+        )))
+        .into());
+    }
+    rainbough::export::write_atomic(&args.path, STARTER.as_bytes()).map_err(anyhow::Error::from)?;
+    eprintln!(
+        "wrote {}; check it with: rainbough validate {}",
+        args.path.display(),
+        args.path.display()
+    );
+    Ok(())
+}
+
+fn run_scene(args: &RunArgs) -> Result<(), Failure> {
+    let (mut scene, origin) = load_scene(&args.scene)?;
+    if let Some(d) = args.duration {
+        scene.simulation.duration = d;
+    }
+    if let Some(s) = args.seed {
+        scene.simulation.seed = s;
+    }
+    let mut world = World::build(&scene, &origin).map_err(anyhow::Error::from)?;
+    let out_dir = args.out.clone().unwrap_or_else(|| scene.output.dir.clone());
+    let options = RunOptions {
+        out_dir: out_dir.clone(),
+        obj_every: scene.output.obj_every,
+    };
+    let total = world.frame_count();
+    let bar = if args.quiet || !std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+        indicatif::ProgressBar::hidden()
+    } else {
+        let bar = indicatif::ProgressBar::new(total);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{bar:40} frame {pos}/{len}  {per_sec}  eta {eta}  {msg}",
+            )
+            .expect("valid template"),
+        );
+        bar
+    };
+    let frame_dt = world.frame_dt();
+    let (summary, timings) = rainbough::run::run(&mut world, &options, |frame, _| {
+        bar.set_position(frame);
+        bar.set_message(format!("t = {:.2} s", frame as f64 * frame_dt));
+    })
+    .map_err(anyhow::Error::from)
+    .with_context(|| format!("running {origin}"))?;
+    bar.finish_and_clear();
+    if !args.quiet {
+        let c = &summary.counts;
+        eprintln!(
+            "{}: {} frames ({:.2} s simulated) in {:.2} s, {:.1} frames/s; {} rods, {} leaves",
+            summary.scene,
+            summary.frames,
+            summary.sim_time,
+            timings.wall_s,
+            timings.frames_per_second,
+            c.rods,
+            c.leaves
+        );
+        match summary.settled_at_s {
+            Some(t) => eprintln!(
+                "at rest (every node below {} m/s) from t = {t:.2} s",
+                summary.rest_speed_m_s
+            ),
+            None => eprintln!(
+                "still moving at the end (a node above {} m/s)",
+                summary.rest_speed_m_s
+            ),
+        }
+        eprintln!(
+            "wrote {}/summary.json, timings.json and frames/",
+            out_dir.display()
+        );
+    }
+    Ok(())
 }
 
 fn bench_rod(args: &RodBench) -> Result<(), Failure> {
@@ -155,10 +420,10 @@ fn bench_rod(args: &RodBench) -> Result<(), Failure> {
     if let Some(z) = args.damping {
         cfg.material.damping_ratio = z;
     }
-    cfg.material.damping_model = match args.damping_model {
+    cfg.material.damping_model = Some(match args.damping_model {
         DampingArg::AlongSprings => DampingModel::AlongSprings,
         DampingArg::Mass => DampingModel::Mass,
-    };
+    });
     cfg.back_spring_ratio = args.back_springs;
     cfg.auto_substep = !args.no_substep;
     let result = run_cantilever(&cfg)

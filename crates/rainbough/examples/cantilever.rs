@@ -18,7 +18,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         poisson_ratio: 0.5,
         density: 900.0,
         damping_ratio: 0.05,
-        damping_model: DampingModel::AlongSprings,
+        damping_model: Some(DampingModel::AlongSprings),
         ..RodMaterial::default()
     };
     let mut rods = RodSystem::new(RodParams::default())?;

@@ -22,7 +22,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         poisson_ratio: 0.3,
         density: 1900.0,
         damping_ratio: 0.05,
-        damping_model: DampingModel::AlongSprings,
+        damping_model: Some(DampingModel::AlongSprings),
         ..RodMaterial::default()
     };
     let ei = material.youngs_modulus * PI * radius.powi(4) / 4.0;

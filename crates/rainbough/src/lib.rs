@@ -11,7 +11,11 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod bench;
+pub mod export;
 pub mod leaf;
 pub mod mesh;
 pub mod rod;
+pub mod run;
+pub mod scene;
 pub mod skeleton;
+pub mod world;

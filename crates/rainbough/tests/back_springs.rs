@@ -27,7 +27,7 @@ fn release(back_spring_ratio: f64) -> (f64, f64, f64) {
     cfg.amplitude = 0.1;
     cfg.back_spring_ratio = back_spring_ratio;
     cfg.material.damping_ratio = 0.1;
-    cfg.material.damping_model = DampingModel::AlongSprings;
+    cfg.material.damping_model = Some(DampingModel::AlongSprings);
     let (mut sys, tip) = build_cantilever(&cfg).unwrap();
     set_first_mode_shape(&mut sys, &cfg).unwrap();
     let rod = sys.rod(rainbough::rod::RodId(0)).unwrap().clone();
@@ -108,7 +108,7 @@ fn a_child_rest_pose_rides_on_its_parent_ring() {
     let m = RodMaterial {
         poisson_ratio: 0.5,
         damping_ratio: 0.5,
-        damping_model: DampingModel::Mass,
+        damping_model: Some(DampingModel::Mass),
         ..RodMaterial::default()
     };
     let parent = sys

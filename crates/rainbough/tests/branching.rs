@@ -19,7 +19,7 @@ fn material() -> RodMaterial {
         poisson_ratio: 0.5,
         density: 900.0,
         damping_ratio: 0.5,
-        damping_model: DampingModel::Mass,
+        damping_model: Some(DampingModel::Mass),
         ..RodMaterial::default()
     }
 }

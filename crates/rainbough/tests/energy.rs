@@ -19,7 +19,7 @@ fn free_cantilever(
 ) -> (rainbough::rod::RodSystem, CantileverConfig) {
     let mut cfg = CantileverConfig::new(CantileverMode::Freq, elements, integrator);
     cfg.material.damping_ratio = damping;
-    cfg.material.damping_model = DampingModel::AlongSprings;
+    cfg.material.damping_model = Some(DampingModel::AlongSprings);
     let (mut sys, _) = build_cantilever(&cfg).expect("builds");
     set_first_mode_shape(&mut sys, &cfg).expect("mode shape");
     (sys, cfg)

@@ -113,7 +113,7 @@ impl CantileverConfig {
                 } else {
                     0.0
                 },
-                damping_model: DampingModel::Mass,
+                damping_model: Some(DampingModel::Mass),
             },
             gravity: 9.81,
             tip_force: 0.01,

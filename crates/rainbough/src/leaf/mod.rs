@@ -87,6 +87,8 @@ impl LeafShape {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct LeafParams {
+    /// How many leaves of this kind a scene has (default: 6).
+    pub count: usize,
     /// Outline (default: ovate). Ignored when `outline_png` is given.
     pub shape: LeafShape,
     /// Length L of the main vein, base to apex, m (default: 0.08).
@@ -108,6 +110,10 @@ pub struct LeafParams {
     pub mesh_rows: usize,
     /// Mesh cells across the blade (default: 6).
     pub mesh_cols: usize,
+    /// Flat-shaded mesh: every cell has its own four vertices, as
+    /// low-poly assets and exporters that split UV islands write them
+    /// (default: false, shared vertices).
+    pub faceted: bool,
     /// PNG whose alpha channel gives the outline (default: none).
     pub outline_png: Option<PathBuf>,
     /// PNG of the dry colour (default: none, procedural with veins).
@@ -121,6 +127,7 @@ pub struct LeafParams {
 impl Default for LeafParams {
     fn default() -> Self {
         Self {
+            count: 6,
             shape: LeafShape::Ovate,
             length: 0.08,
             width: 0.045,
@@ -130,6 +137,7 @@ impl Default for LeafParams {
             resolution: 128,
             mesh_rows: 12,
             mesh_cols: 6,
+            faceted: false,
             outline_png: None,
             colour_png: None,
             wet_png: None,
@@ -309,6 +317,27 @@ pub fn blade_point(params: &LeafParams, x: f64, y: f64) -> DVec3 {
 fn blade_mesh(params: &LeafParams) -> TriMesh {
     let (rows, cols) = (params.mesh_rows, params.mesh_cols);
     let mut mesh = TriMesh::default();
+    let vertex = |u: f64, v: f64| {
+        let x = u * params.length;
+        let y = (v - 0.5) * params.width;
+        (blade_point(params, x, y), [u, v])
+    };
+    if params.faceted {
+        for r in 0..rows {
+            for c in 0..cols {
+                let base = mesh.positions.len() as u32;
+                for (dr, dc) in [(0, 0), (1, 0), (1, 1), (0, 1)] {
+                    let (p, uv) =
+                        vertex((r + dr) as f64 / rows as f64, (c + dc) as f64 / cols as f64);
+                    mesh.positions.push(p);
+                    mesh.uvs.push(uv);
+                }
+                mesh.triangles.push([base, base + 1, base + 2]);
+                mesh.triangles.push([base, base + 2, base + 3]);
+            }
+        }
+        return mesh;
+    }
     for r in 0..=rows {
         for c in 0..=cols {
             let u = r as f64 / rows as f64;

@@ -251,6 +251,14 @@ impl RodSystem {
             }
         };
 
+        if let Some(j) = (0..n - 1).find(|&j| !(seg_q[j].is_finite() && seg_q[j] > 0.0)) {
+            return Err(RodError::Skeleton(format!(
+                "segment {j} (radius {:e} m, length {:e} m) gives no finite spring constants",
+                0.5 * (r[j] + r[j + 1]),
+                seg_len[j]
+            )));
+        }
+
         // Rings and nodes.
         let mut rings = Vec::with_capacity(n);
         if let Some(parent) = root_ring {
@@ -287,6 +295,7 @@ impl RodSystem {
                 self.back_stiffness.push(0.0);
                 self.back_damping.push(0.0);
                 self.mass_damping.push(0.0);
+                self.node_rod.push(rod_id);
             }
             let ring = RingId(self.ring_nodes.len() as u32);
             self.ring_nodes.push(ids);
@@ -397,9 +406,11 @@ impl RodSystem {
             radii: spec.radii,
             segments,
             omega1,
+            reference_omega: omega1,
+            mean_bending: mean_section.bending,
             length,
         });
-        self.update_damping_and_back_springs();
+        self.damping_dirty = true;
         self.cache = super::integrate::Cache::default();
         Ok(rod_id)
     }
@@ -442,6 +453,7 @@ impl RodSystem {
             self.back_stiffness.push(0.0);
             self.back_damping.push(0.0);
             self.mass_damping.push(0.0);
+            self.node_rod.push(rod);
             ids.push(id);
         }
         for (i, &a) in ids.iter().enumerate() {
@@ -452,7 +464,7 @@ impl RodSystem {
                 self.spring_rod.push(rod);
             }
         }
-        self.update_damping_and_back_springs();
+        self.damping_dirty = true;
         self.cache = super::integrate::Cache::default();
         Ok(ids)
     }
@@ -463,15 +475,54 @@ impl RodSystem {
         self.spring_rod.push(RodId(self.rods.len() as u32));
     }
 
+    /// Recomputes, if the structure or masses changed, each rod's reference
+    /// frequency and from it the dashpots, mass damping and back springs.
+    pub(crate) fn ensure_damping(&mut self) {
+        if self.damping_dirty {
+            self.update_reference_frequencies();
+            self.update_damping_and_back_springs();
+            self.damping_dirty = false;
+        }
+    }
+
+    fn update_reference_frequencies(&mut self) {
+        let n = self.rods.len();
+        let mut own = vec![0.0f64; n];
+        for i in 0..self.positions.len() {
+            if self.inv_masses[i] != 0.0 {
+                own[self.node_rod[i].0 as usize] += self.masses[i];
+            }
+        }
+        // Children are added after their parents: sum subtrees backwards.
+        let mut subtree = own.clone();
+        for r in (0..n).rev() {
+            if let RodRoot::Ring(ring) = self.rods[r].root {
+                let parent = self.ring_rod[ring.0 as usize].0 as usize;
+                subtree[parent] += subtree[r];
+            }
+        }
+        for r in 0..n {
+            let rod = &mut self.rods[r];
+            let carried = subtree[r] - own[r];
+            let l = rod.length;
+            let m_eff = 33.0 / 140.0 * own[r] + carried;
+            rod.reference_omega = if m_eff > 0.0 {
+                (3.0 * rod.mean_bending / (l * l * l * m_eff)).sqrt()
+            } else {
+                rod.omega1
+            };
+        }
+    }
+
     /// Recomputes dashpots, mass damping and back springs from each rod's
     /// material, reference frequency and the system's parameters.
-    pub(crate) fn update_damping_and_back_springs(&mut self) {
+    fn update_damping_and_back_springs(&mut self) {
         for s in 0..self.springs.len() {
             let rod = &self.rods[self.spring_rod[s].0 as usize];
             let m = &rod.material;
-            self.springs.damping[s] = match m.damping_model {
+            self.springs.damping[s] = match m.damping_model.unwrap_or_default() {
                 material::DampingModel::AlongSprings => {
-                    2.0 * m.damping_ratio / rod.omega1 * self.springs.stiffness[s]
+                    2.0 * m.damping_ratio / rod.reference_omega * self.springs.stiffness[s]
                 }
                 material::DampingModel::Mass => 0.0,
             };
@@ -482,11 +533,13 @@ impl RodSystem {
             };
             let rod = &self.rods[anchor.rod.0 as usize];
             let m = &rod.material;
-            let omega_b = self.params.back_spring_ratio * rod.omega1;
+            let omega_b = self.params.back_spring_ratio * rod.reference_omega;
             self.back_stiffness[i] = self.masses[i] * omega_b * omega_b;
-            let (along, mass) = match m.damping_model {
-                material::DampingModel::AlongSprings => (2.0 * m.damping_ratio / rod.omega1, 0.0),
-                material::DampingModel::Mass => (0.0, 2.0 * m.damping_ratio * rod.omega1),
+            let (along, mass) = match m.damping_model.unwrap_or_default() {
+                material::DampingModel::AlongSprings => {
+                    (2.0 * m.damping_ratio / rod.reference_omega, 0.0)
+                }
+                material::DampingModel::Mass => (0.0, 2.0 * m.damping_ratio * rod.reference_omega),
             };
             self.back_damping[i] = along * self.back_stiffness[i];
             self.mass_damping[i] = mass;

@@ -272,6 +272,7 @@ impl RodSystem {
     }
 
     fn bounds(&mut self) -> (f64, f64) {
+        self.ensure_damping();
         if let Some(b) = self.cache.bounds {
             return b;
         }
@@ -397,6 +398,7 @@ impl RodSystem {
                 expected: "a finite time step > 0 s",
             });
         }
+        self.ensure_damping();
         let integrator = self.params.integrator;
         let (substeps, h) = if integrator.is_explicit() && self.params.auto_substep {
             let limit = self.explicit_stability_limit() * self.params.explicit_safety;

@@ -113,11 +113,14 @@ pub struct RodMaterial {
     pub shear_modulus: Option<f64>,
     /// Density in kg/m^3 (default: 900, green wood).
     pub density: f64,
-    /// Damping ratio of the rod's first bending mode, dimensionless
+    /// Damping ratio of the rod's first bending mode, with everything the
+    /// rod carries (see `Rod::reference_omega`), dimensionless
     /// (default: 0.05).
     pub damping_ratio: f64,
-    /// How the damping acts (default: along springs).
-    pub damping_model: DampingModel,
+    /// How the damping acts; none follows the scene's model preset
+    /// (physical: along springs; paper: mass), and along springs outside a
+    /// scene (default: none).
+    pub damping_model: Option<DampingModel>,
 }
 
 impl Default for RodMaterial {
@@ -128,7 +131,7 @@ impl Default for RodMaterial {
             shear_modulus: None,
             density: 900.0,
             damping_ratio: 0.05,
-            damping_model: DampingModel::AlongSprings,
+            damping_model: None,
         }
     }
 }

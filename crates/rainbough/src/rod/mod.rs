@@ -235,8 +235,17 @@ pub struct Rod {
     /// Spring constants of each segment.
     pub segments: Vec<SegmentSprings>,
     /// First bending frequency of the bare rod as a uniform cantilever of
-    /// its mean radius, rad/s: the reference for its damping.
+    /// its mean radius, rad/s.
     pub omega1: f64,
+    /// Reference frequency of its damping and back springs, rad/s: the
+    /// first mode of the rod with everything it carries, by Rayleigh's
+    /// estimate for a cantilever with a tip mass,
+    /// `sqrt(3 EI / (L^3 (33/140 m + M)))`, `m` its own mass and `M` the
+    /// mass of its subtree (child rods, leaves). For a bare rod it is
+    /// within 0.02 % of `omega1`.
+    pub reference_omega: f64,
+    /// Mean bending stiffness, N m^2.
+    pub mean_bending: f64,
     /// Rod length along the skeleton, m.
     pub length: f64,
 }
@@ -288,6 +297,8 @@ pub struct RodSystem {
     back_stiffness: Vec<f64>,
     back_damping: Vec<f64>,
     mass_damping: Vec<f64>,
+    node_rod: Vec<RodId>,
+    damping_dirty: bool,
     // Rings.
     ring_nodes: Vec<[NodeId; 3]>,
     ring_rest_frames: Vec<Frame>,
@@ -319,6 +330,8 @@ impl RodSystem {
             back_stiffness: Vec::new(),
             back_damping: Vec::new(),
             mass_damping: Vec::new(),
+            node_rod: Vec::new(),
+            damping_dirty: false,
             ring_nodes: Vec::new(),
             ring_rest_frames: Vec::new(),
             ring_rod: Vec::new(),
@@ -342,7 +355,7 @@ impl RodSystem {
         let rebuild = params.back_spring_ratio != self.params.back_spring_ratio;
         self.params = params;
         if rebuild {
-            self.update_damping_and_back_springs();
+            self.damping_dirty = true;
         }
         self.cache = integrate::Cache::default();
         Ok(())
@@ -467,6 +480,7 @@ impl RodSystem {
         if self.inv_masses[i] != 0.0 {
             self.inv_masses[i] = 1.0 / self.masses[i];
         }
+        self.damping_dirty = true;
         self.cache = integrate::Cache::default();
         Ok(())
     }

@@ -4,9 +4,10 @@
 //!
 //! Extraction clusters the mesh's distinct vertices with seeded K-means;
 //! the cluster centres are the skeleton points. A minimum spanning tree
-//! over the centres, rooted at the lowest one, orders them: a chain follows
-//! the largest subtree at each fork and every other branch of the fork
-//! starts a child rod attached there. The radius of a point is the mean
+//! over the centres, rooted at the lowest one, orders them: at a fork a
+//! chain goes on into the branch in line with it (within 30 degrees, and
+//! clearly the most in line), and every other branch starts a child rod
+//! attached there; a symmetric fork ends the chain. The radius of a point is the mean
 //! distance of its cluster's vertices from the local axis.
 //!
 //! [`skin`] binds mesh vertices to rings; [`procedural`] grows branches.
@@ -46,6 +47,24 @@ pub enum SkeletonError {
 /// cross-section for its centre to lie on the axis, and the coarsest
 /// cross-section of a low-poly branch is a square (a box trunk).
 const MIN_VERTICES_PER_CLUSTER: usize = 4;
+
+/// A chain continues through a fork only into a branch within this angle
+/// of its own direction, degrees.
+const CONTINUE_ANGLE_DEG: f64 = 30.0;
+
+/// Extracted segments longer than this many radii are subdivided: up to
+/// about 3.5 radii the rod calibration matches EA, EI and GJ at once with
+/// nodes near the surface; much longer prisms put the nodes far outside
+/// the wood and make the joints between rods of different girth flat.
+const MAX_SEGMENT_RADII: f64 = 3.0;
+
+/// Cluster centres closer than this many mean radii are one cross-section
+/// split in two (see `merge_close`).
+const SPLIT_SECTION_RADII: f64 = 1.5;
+
+/// Least radius of a skeleton point, as a share of the mesh's mean girth:
+/// a twig tip made of a handful of vertices has no measurable girth.
+const MIN_GIRTH_SHARE: f64 = 0.1;
 
 /// Clusters of the pilot pass that estimates length and girth.
 const PILOT_CLUSTERS: usize = 4;
@@ -125,6 +144,45 @@ impl Skeleton {
             .sum()
     }
 
+    /// Subdivides every segment longer than `max_radii` times its mean
+    /// radius by linear interpolation (points and radii), keeping a child's
+    /// first segment at least as long as its parent is thick there so the
+    /// joint prism is not flat. Fork indices of children follow.
+    pub fn refine(&mut self, max_radii: f64) {
+        let mut maps: Vec<Vec<usize>> = Vec::with_capacity(self.rods.len());
+        for i in 0..self.rods.len() {
+            let parent_radius = self.rods[i].parent.map(|(p, at)| {
+                let new_at = maps[p][at];
+                self.rods[i].parent = Some((p, new_at));
+                self.rods[p].radii[new_at]
+            });
+            let rod = &self.rods[i];
+            let mut points = vec![rod.points[0]];
+            let mut radii = vec![rod.radii[0]];
+            let mut map = vec![0usize];
+            for j in 0..rod.points.len() - 1 {
+                let (a, b) = (rod.points[j], rod.points[j + 1]);
+                let (ra, rb) = (rod.radii[j], rod.radii[j + 1]);
+                let mut max_len = max_radii * 0.5 * (ra + rb);
+                if j == 0
+                    && let Some(pr) = parent_radius
+                {
+                    max_len = max_len.max(1.2 * pr);
+                }
+                let pieces = ((a - b).length() / max_len).ceil().max(1.0) as usize;
+                for p in 1..=pieces {
+                    let t = p as f64 / pieces as f64;
+                    points.push(a.lerp(b, t));
+                    radii.push(ra + (rb - ra) * t);
+                }
+                map.push(points.len() - 1);
+            }
+            self.rods[i].points = points;
+            self.rods[i].radii = radii;
+            maps.push(map);
+        }
+    }
+
     /// Builds the rods into a system (the root clamped), in order, and
     /// returns their handles. `material` gives each rod's material from
     /// its index and depth (0 for the root rod).
@@ -150,7 +208,13 @@ impl Skeleton {
                 let ring = system.rod(ids[p])?.rings[at];
                 spec = spec.attached_to(ring);
             }
-            ids.push(system.add_rod(spec)?);
+            let id = system.add_rod(spec).map_err(|e| match e {
+                RodError::Skeleton(msg) => {
+                    RodError::Skeleton(format!("rod {i} of the skeleton: {msg}"))
+                }
+                other => other,
+            })?;
+            ids.push(id);
         }
         Ok(ids)
     }
@@ -193,28 +257,35 @@ pub fn extract(
         None => {
             // A pilot of a few long clusters estimates the mean radius (a
             // cluster shorter than the branch is thick would split the
-            // cross-section) and the length: k centres of a chain sit half a
-            // cluster in from each end, so their tree is (k - 1) / k of it.
+            // cross-section).
             let pilot_k = PILOT_CLUSTERS.min(max_k);
             let pilot = kmeans(points, pilot_k, params.iterations, &mut rng);
-            let tree = spanning_tree(&pilot.centres);
-            let k0 = pilot.centres.len().max(2) as f64;
-            let length: f64 = tree
-                .iter()
-                .map(|&(a, b)| (pilot.centres[a] - pilot.centres[b]).length())
-                .sum::<f64>()
-                * k0
-                / (k0 - 1.0);
             let radius = mean_cluster_radius(points, &pilot);
             let spacing = params
                 .ring_spacing
                 .unwrap_or(3.0 * radius)
                 .max(2.0 * radius);
+            // A second pilot at that spacing over the main extent sees the
+            // side branches too and measures the total length: k centres of
+            // a chain sit half a cluster in from each end, so their tree is
+            // (k - 1) / k of it.
+            let k1 = ((main_extent(points) / spacing).round() as usize + 1).clamp(2, max_k);
+            let second = kmeans(points, k1, params.iterations, &mut rng);
+            let k1 = second.centres.len().max(2) as f64;
+            let length: f64 = spanning_tree(&second.centres)
+                .iter()
+                .map(|&(a, b)| (second.centres[a] - second.centres[b]).length())
+                .sum::<f64>()
+                * k1
+                / (k1 - 1.0);
             ((length / spacing).round() as usize + 1).clamp(2, max_k)
         }
     };
     let clusters = kmeans(points, k, params.iterations, &mut rng);
-    let skeleton = order(points, &clusters)?;
+    let girth = mean_cluster_radius(points, &clusters);
+    let clusters = merge_close(points, clusters, SPLIT_SECTION_RADII * girth);
+    let mut skeleton = order(points, &clusters)?;
+    skeleton.refine(MAX_SEGMENT_RADII);
     let radius = mean_cluster_radius(points, &clusters);
     let extent = main_extent(points);
     if extent < MIN_SLENDERNESS * radius {
@@ -224,6 +295,44 @@ pub fn extract(
         )));
     }
     Ok(skeleton)
+}
+
+/// Merges clusters whose centres are closer than `tol`, and recomputes
+/// the merged centres. K-means sometimes splits one cross-section into two
+/// halves, whose centroids lie `4 r / pi` (1.27 radii) apart across the
+/// axis; genuine neighbours are about three radii apart along it.
+fn merge_close(points: &[DVec3], mut clusters: Clusters, tol: f64) -> Clusters {
+    let n = clusters.centres.len();
+    let mut target: Vec<usize> = (0..n).collect();
+    for i in 0..n {
+        for j in 0..i {
+            if target[j] == j && clusters.centres[i].distance(clusters.centres[j]) <= tol {
+                target[i] = j;
+                break;
+            }
+        }
+    }
+    let mut remap = vec![0usize; n];
+    let mut kept = 0;
+    for i in 0..n {
+        if target[i] == i {
+            remap[i] = kept;
+            kept += 1;
+        }
+    }
+    let mut sum = vec![DVec3::ZERO; kept];
+    let mut count = vec![0usize; kept];
+    for (p, l) in points.iter().zip(clusters.labels.iter_mut()) {
+        *l = remap[target[*l]];
+        sum[*l] += *p;
+        count[*l] += 1;
+    }
+    clusters.centres = sum
+        .iter()
+        .zip(&count)
+        .map(|(s, &c)| *s / c.max(1) as f64)
+        .collect();
+    clusters
 }
 
 /// Extent of the points along their principal axis (power iteration on the
@@ -320,6 +429,7 @@ fn spanning_tree(centres: &[DVec3]) -> Vec<(usize, usize)> {
 
 /// Orders cluster centres into rods along their spanning tree.
 fn order(points: &[DVec3], clusters: &Clusters) -> Result<Skeleton, SkeletonError> {
+    let girth = mean_cluster_radius(points, clusters);
     let c = &clusters.centres;
     let n = c.len();
     if n < 2 {
@@ -386,13 +496,36 @@ fn order(points: &[DVec3], clusters: &Clusters) -> Result<Skeleton, SkeletonErro
         let rod_index = rods.len();
         loop {
             chain.push(u);
-            let ch = children(u);
+            let mut ch = children(u);
             if ch.is_empty() {
                 break;
             }
             let at = chain.len() - 1;
-            for &side in ch.iter().skip(1).rev() {
+            // The chain goes on through the child most in line with it, if
+            // that one is within CONTINUE_ANGLE and clearly more in line than
+            // any other; a symmetric fork ends the chain and every branch
+            // starts a child rod.
+            let incoming = if chain.len() >= 2 {
+                (c[u] - c[chain[chain.len() - 2]]).normalize_or_zero()
+            } else {
+                DVec3::ZERO
+            };
+            let cosine = |v: usize| (c[v] - c[u]).normalize_or_zero().dot(incoming);
+            ch.sort_by(|&a, &b| cosine(b).total_cmp(&cosine(a)).then(size[b].cmp(&size[a])));
+            let limit = CONTINUE_ANGLE_DEG.to_radians().cos();
+            let goes_on = incoming == DVec3::ZERO
+                || (cosine(ch[0]) >= limit
+                    && ch.get(1).is_none_or(|&o| cosine(o) < cosine(ch[0]) - 0.1));
+            let sides: Vec<usize> = if goes_on {
+                ch[1..].to_vec()
+            } else {
+                ch.clone()
+            };
+            for &side in sides.iter().rev() {
                 pending.push((side, Some((rod_index, at)), Some(u)));
+            }
+            if !goes_on {
+                break;
             }
             u = ch[0];
         }
@@ -430,6 +563,12 @@ fn order(points: &[DVec3], clusters: &Clusters) -> Result<Skeleton, SkeletonErro
             // The fork point's cluster belongs to the parent: use the
             // child's own girth next to it.
             radii[0] = radii[1].min(radii[0]);
+        }
+        // A cluster lying on the axis (a cone's apex, a cap) has no girth
+        // of its own: keep a quarter of the rod's mean.
+        let mean = radii.iter().sum::<f64>() / m as f64;
+        for r in &mut radii {
+            *r = r.max(0.25 * mean).max(MIN_GIRTH_SHARE * girth);
         }
         out.push(SkeletonRod {
             points: pts,

@@ -32,23 +32,14 @@ pub struct ProceduralBranch {
     pub droop_deg: f64,
     /// Child branches off the main axis (default: 2).
     pub children: usize,
+    /// Skeleton points along each child (default: 8).
+    pub child_points: usize,
+    /// Grandchildren: branches off each child (default: 0).
+    pub grandchildren: usize,
     /// Length of a child as a share of the main axis (default: 0.45).
     pub child_length_ratio: f64,
     /// Angle between a child and the main axis, degrees (default: 40).
     pub child_angle_deg: f64,
-    /// Number of petioles, each carrying a leaf (default: 6).
-    pub leaves: usize,
-    /// Divergence angle between successive petioles around the axis,
-    /// degrees (default: 137.5, the golden angle).
-    pub phyllotaxis_deg: f64,
-    /// Angle between a petiole and its branch, degrees (default: 55).
-    pub petiole_angle_deg: f64,
-    /// Petiole length, m (default: 0.035).
-    pub petiole_length: f64,
-    /// Petiole radius at its base, m (default: 0.9e-3).
-    pub petiole_radius: f64,
-    /// Skeleton points along a petiole (default: 6).
-    pub petiole_points: usize,
     /// Random jitter of directions, radians (default: 0.08).
     pub jitter: f64,
 }
@@ -63,27 +54,13 @@ impl Default for ProceduralBranch {
             inclination_deg: 25.0,
             droop_deg: 30.0,
             children: 2,
+            child_points: 8,
+            grandchildren: 0,
             child_length_ratio: 0.45,
             child_angle_deg: 40.0,
-            leaves: 6,
-            phyllotaxis_deg: 137.5,
-            petiole_angle_deg: 55.0,
-            petiole_length: 0.035,
-            petiole_radius: 0.9e-3,
-            petiole_points: 6,
             jitter: 0.08,
         }
     }
-}
-
-/// A grown branch: the skeleton (branch rods first, then petioles) and
-/// which rods are petioles.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Grown {
-    /// All rods.
-    pub skeleton: Skeleton,
-    /// Indices of the petiole rods, in leaf order.
-    pub petioles: Vec<usize>,
 }
 
 fn check(
@@ -121,22 +98,22 @@ impl ProceduralBranch {
         )?;
         check("points", self.points as f64, self.points >= 3, "at least 3")?;
         check(
-            "petiole_points",
-            self.petiole_points as f64,
-            self.petiole_points >= 2,
-            "at least 2",
+            "child_points",
+            self.child_points as f64,
+            self.child_points >= 3,
+            "at least 3",
         )?;
         check(
-            "petiole_length",
-            self.petiole_length,
-            self.petiole_length > 0.0,
-            "a length > 0 m",
+            "children",
+            self.children as f64,
+            self.children <= 64,
+            "at most 64",
         )?;
         check(
-            "petiole_radius",
-            self.petiole_radius,
-            self.petiole_radius > 0.0,
-            "a radius > 0 m",
+            "grandchildren",
+            self.grandchildren as f64,
+            self.grandchildren <= 64,
+            "at most 64",
         )?;
         check(
             "child_length_ratio",
@@ -148,8 +125,6 @@ impl ProceduralBranch {
             ("inclination_deg", self.inclination_deg),
             ("droop_deg", self.droop_deg),
             ("child_angle_deg", self.child_angle_deg),
-            ("phyllotaxis_deg", self.phyllotaxis_deg),
-            ("petiole_angle_deg", self.petiole_angle_deg),
             ("jitter", self.jitter),
         ] {
             check(field, v, v.abs() <= 360.0, "an angle within +-360")?;
@@ -158,7 +133,7 @@ impl ProceduralBranch {
     }
 
     /// Grows the branch from `base` (pointing along +x in plan view).
-    pub fn grow(&self, base: DVec3, seed: u64) -> Result<Grown, SkeletonError> {
+    pub fn grow(&self, base: DVec3, seed: u64) -> Result<Skeleton, SkeletonError> {
         self.validate()?;
         let mut rng = Pcg64::seed_from_u64(seed);
         let mut jitter = |amount: f64| -> f64 { (rng.random::<f64>() * 2.0 - 1.0) * amount };
@@ -175,81 +150,200 @@ impl ProceduralBranch {
         );
         let radii = taper(&main, self.base_radius, self.tip_radius);
         rods.push(SkeletonRod {
-            points: main.clone(),
-            radii: radii.clone(),
+            points: main,
+            radii,
             parent: None,
         });
-        // Children along the middle of the main axis, alternating sides.
-        for c in 0..self.children {
-            let at = ((c + 1) * (self.points - 1)) / (self.children + 1);
-            let at = at.clamp(1, self.points - 2);
-            let t = (main[at + 1] - main[at - 1]).normalize();
+        // Children along the middle of the main axis, alternating sides, and
+        // their own children.
+        let mut stack: Vec<(usize, usize, f64)> = (0..self.children).map(|c| (0, c, 1.0)).collect();
+        let mut grand: Vec<usize> = Vec::new();
+        while let Some((parent, c, scale)) = stack.pop() {
+            let count = if parent == 0 {
+                self.children
+            } else {
+                self.grandchildren
+            };
+            let ppts = rods[parent].points.clone();
+            let pradii = rods[parent].radii.clone();
+            let n = ppts.len();
+            let at = (((c + 1) * (n - 1)) / (count + 1)).clamp(1, n - 2);
+            let t = (ppts[at + 1] - ppts[at - 1]).normalize();
             let side = if c % 2 == 0 { 1.0 } else { -1.0 };
             let spin = DQuat::from_axis_angle(t, side * std::f64::consts::FRAC_PI_2 + jitter(0.3));
             let normal = spin * any_perp(t);
             let angle = self.child_angle_deg.to_radians() + jitter(self.jitter);
             let d = (t * angle.cos() + normal * angle.sin()).normalize();
-            let len = self.length * self.child_length_ratio;
-            let n = (self.points / 2).max(3);
+            let len = self.length * self.child_length_ratio * scale;
             let pts = axis(
-                main[at],
+                ppts[at],
                 d,
                 len,
                 self.droop_deg.to_radians() * 0.7,
-                n,
+                self.child_points,
                 &mut jitter,
             );
-            let r0 = radii[at] * 0.7;
+            let r0 = pradii[at] * 0.7;
+            let index = rods.len();
             rods.push(SkeletonRod {
                 radii: taper(&pts, r0, self.tip_radius.min(r0)),
                 points: pts,
-                parent: Some((0, at)),
+                parent: Some((parent, at)),
             });
+            if parent == 0 {
+                grand.push(index);
+            }
         }
-        // Petioles on the outer part of every branch rod, by phyllotaxis.
-        let branch_rods = rods.len();
+        for child in grand {
+            for g in 0..self.grandchildren {
+                let _ = g;
+                let ppts = rods[child].points.clone();
+                let pradii = rods[child].radii.clone();
+                let n = ppts.len();
+                let at = (((g + 1) * (n - 1)) / (self.grandchildren + 1)).clamp(1, n - 2);
+                let t = (ppts[at + 1] - ppts[at - 1]).normalize();
+                let spin = DQuat::from_axis_angle(t, g as f64 * 2.4 + jitter(0.3));
+                let normal = spin * any_perp(t);
+                let angle = self.child_angle_deg.to_radians() + jitter(self.jitter);
+                let d = (t * angle.cos() + normal * angle.sin()).normalize();
+                let len = self.length * self.child_length_ratio * self.child_length_ratio;
+                let pts = axis(
+                    ppts[at],
+                    d,
+                    len,
+                    self.droop_deg.to_radians() * 0.5,
+                    self.child_points.div_ceil(2).max(3),
+                    &mut jitter,
+                );
+                let r0 = pradii[at] * 0.7;
+                rods.push(SkeletonRod {
+                    radii: taper(&pts, r0, self.tip_radius.min(r0) * 0.8),
+                    points: pts,
+                    parent: Some((child, at)),
+                });
+            }
+        }
+        Ok(Skeleton { rods })
+    }
+}
+
+/// How petioles are placed on a skeleton, procedural or extracted.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PetiolePlacement {
+    /// Petiole length from the bark surface, m (default: 0.035).
+    pub length: f64,
+    /// Petiole radius at its base, m (default: 0.9e-3); it tapers to 70 %.
+    pub radius: f64,
+    /// Angle between a petiole and its branch, degrees (default: 55).
+    pub angle_deg: f64,
+    /// Divergence angle between successive petioles around the branch,
+    /// degrees (default: 137.5, the golden angle).
+    pub phyllotaxis_deg: f64,
+    /// Skeleton points along a petiole, the one on the branch axis
+    /// included (default: 6).
+    pub points: usize,
+    /// Share of the root rod, from its base, that carries no petioles
+    /// (default: 0.33).
+    pub bare_base: f64,
+}
+
+impl Default for PetiolePlacement {
+    fn default() -> Self {
+        Self {
+            length: 0.035,
+            radius: 0.9e-3,
+            angle_deg: 55.0,
+            phyllotaxis_deg: 137.5,
+            points: 6,
+            bare_base: 0.33,
+        }
+    }
+}
+
+impl PetiolePlacement {
+    /// Checks the parameters.
+    pub fn validate(&self) -> Result<(), SkeletonError> {
+        check("length", self.length, self.length > 0.0, "a length > 0 m")?;
+        check("radius", self.radius, self.radius > 0.0, "a radius > 0 m")?;
+        check("points", self.points as f64, self.points >= 3, "at least 3")?;
+        check(
+            "bare_base",
+            self.bare_base,
+            (0.0..1.0).contains(&self.bare_base),
+            "a share in [0, 1)",
+        )?;
+        for (field, v) in [
+            ("angle_deg", self.angle_deg),
+            ("phyllotaxis_deg", self.phyllotaxis_deg),
+        ] {
+            check(field, v, v.abs() <= 360.0, "an angle within +-360")?;
+        }
+        Ok(())
+    }
+
+    /// Adds `count` petiole rods to `skeleton`, spread evenly over its
+    /// points (all rods but the bare base of the root), turning by the
+    /// phyllotaxis angle. Each starts on the branch axis; its first segment
+    /// reaches the bark surface. Returns their rod indices.
+    pub fn place(
+        &self,
+        skeleton: &mut Skeleton,
+        count: usize,
+        seed: u64,
+    ) -> Result<Vec<usize>, SkeletonError> {
+        self.validate()?;
+        let mut rng = Pcg64::seed_from_u64(seed ^ 0x9e37_79b9_7f4a_7c15);
         let mut sites: Vec<(usize, usize)> = Vec::new();
-        for r in 0..branch_rods {
-            let n = rods[r].points.len();
-            let first = if r == 0 { n / 3 } else { 1 };
+        for (r, rod) in skeleton.rods.iter().enumerate() {
+            let n = rod.points.len();
+            let first = if r == 0 {
+                ((n as f64) * self.bare_base) as usize
+            } else {
+                1
+            };
             for k in first.max(1)..n {
                 sites.push((r, k));
             }
         }
-        let mut petioles = Vec::new();
-        if self.leaves > 0 && !sites.is_empty() {
-            for leaf in 0..self.leaves {
-                // Spread evenly over the sites, main axis and children alike.
-                let (r, k) =
-                    sites[(leaf * sites.len()) / self.leaves + (sites.len() / self.leaves) / 2];
-                let k = k.min(rods[r].points.len() - 1);
-                let pts = &rods[r].points;
-                let t = (pts[(k + 1).min(pts.len() - 1)] - pts[k - 1]).normalize();
-                let around =
-                    DQuat::from_axis_angle(t, (leaf as f64) * self.phyllotaxis_deg.to_radians());
-                let out = around * any_perp(t);
-                let angle = self.petiole_angle_deg.to_radians() + jitter(self.jitter);
-                let d = (t * angle.cos() + out * angle.sin()).normalize();
-                let petiole = axis(
-                    pts[k],
-                    d,
-                    self.petiole_length,
-                    0.5,
-                    self.petiole_points,
-                    &mut jitter,
-                );
-                petioles.push(rods.len());
-                rods.push(SkeletonRod {
-                    radii: taper(&petiole, self.petiole_radius, self.petiole_radius * 0.7),
-                    points: petiole,
-                    parent: Some((r, k)),
-                });
-            }
+        if count > 0 && sites.is_empty() {
+            return Err(SkeletonError::Unusable(
+                "the skeleton has no point to carry a petiole".into(),
+            ));
         }
-        Ok(Grown {
-            skeleton: Skeleton { rods },
-            petioles,
-        })
+        let mut out = Vec::with_capacity(count);
+        for leaf in 0..count {
+            // The middle of each of `count` equal shares of the sites.
+            let (r, k) = sites[((2 * leaf + 1) * sites.len()) / (2 * count)];
+            let pts = &skeleton.rods[r].points;
+            let t = (pts[(k + 1).min(pts.len() - 1)] - pts[k - 1]).normalize();
+            let around = DQuat::from_axis_angle(t, leaf as f64 * self.phyllotaxis_deg.to_radians());
+            let outward = around * any_perp(t);
+            let angle = self.angle_deg.to_radians() + (rng.random::<f64>() - 0.5) * 0.1;
+            let d = (t * angle.cos() + outward * angle.sin()).normalize();
+            let base = pts[k];
+            let step = self.length / (self.points - 2) as f64;
+            let surface = (skeleton.rods[r].radii[k] * 1.05).max(0.5 * step);
+            let mut points = vec![base, base + d * surface];
+            let mut dir = d;
+            for _ in 2..self.points {
+                // Petioles droop a little toward their tip.
+                let side = dir.cross(DVec3::Z);
+                if side.length() > 1e-9 {
+                    dir = (DQuat::from_axis_angle(side.normalize(), -0.08) * dir).normalize();
+                }
+                let p = *points.last().expect("non-empty") + dir * step;
+                points.push(p);
+            }
+            let radii = taper(&points, self.radius, self.radius * 0.7);
+            out.push(skeleton.rods.len());
+            skeleton.rods.push(SkeletonRod {
+                points,
+                radii,
+                parent: Some((r, k)),
+            });
+        }
+        Ok(out)
     }
 }
 

@@ -1,0 +1,133 @@
+//! Writing results: deformed meshes as OBJ, summaries as JSON. Every file
+//! is written under a temporary name and renamed, so an interrupted run
+//! leaves only complete files.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use glam::DVec3;
+
+use crate::world::World;
+
+/// Errors of writing outputs.
+#[derive(Debug, thiserror::Error)]
+#[error("cannot write {path}: {source}")]
+pub struct ExportError {
+    /// File.
+    pub path: String,
+    /// Cause.
+    pub source: std::io::Error,
+}
+
+/// Writes `bytes` to `path` through a temporary file in the same folder.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ExportError> {
+    let err = |source| ExportError {
+        path: path.display().to_string(),
+        source,
+    };
+    if let Some(dir) = path.parent()
+        && !dir.as_os_str().is_empty()
+    {
+        std::fs::create_dir_all(dir).map_err(err)?;
+    }
+    let mut tmp = PathBuf::from(path);
+    let name = format!(
+        ".{}.tmp",
+        path.file_name()
+            .map(|n| n.to_string_lossy())
+            .unwrap_or_default()
+    );
+    tmp.set_file_name(name);
+    let mut f = std::fs::File::create(&tmp).map_err(err)?;
+    f.write_all(bytes).map_err(err)?;
+    f.sync_all().map_err(err)?;
+    std::fs::rename(&tmp, path).map_err(err)
+}
+
+/// Running counts of `v` and `vt` lines, for global OBJ indices.
+#[derive(Default)]
+struct Bases {
+    v: usize,
+    vt: usize,
+}
+
+fn push_group(
+    out: &mut String,
+    name: &str,
+    positions: &[DVec3],
+    uvs: &[[f64; 2]],
+    triangles: &[[u32; 3]],
+    bases: &mut Bases,
+) {
+    use std::fmt::Write as _;
+    let _ = writeln!(out, "o {name}");
+    for p in positions {
+        let _ = writeln!(out, "v {:.6} {:.6} {:.6}", p.x, p.y, p.z);
+    }
+    let has_uv = uvs.len() == positions.len() && !uvs.is_empty();
+    if has_uv {
+        for uv in uvs {
+            let _ = writeln!(out, "vt {:.6} {:.6}", uv[0], uv[1]);
+        }
+    }
+    for t in triangles {
+        let [a, b, c] = t.map(|i| i as usize + bases.v + 1);
+        if has_uv {
+            let [ta, tb, tc] = t.map(|i| i as usize + bases.vt + 1);
+            let _ = writeln!(out, "f {a}/{ta} {b}/{tb} {c}/{tc}");
+        } else {
+            let _ = writeln!(out, "f {a} {b} {c}");
+        }
+    }
+    bases.v += positions.len();
+    if has_uv {
+        bases.vt += uvs.len();
+    }
+}
+
+/// The world's deformed meshes now, as OBJ text (z up, metres): objects
+/// `bark`, `foliage` (if the mesh file had some) and `leaf_N`.
+#[must_use]
+pub fn world_obj(world: &World) -> String {
+    let mut out = String::new();
+    out.push_str(&format!(
+        "# rainbough frame {} at t = {:.6} s (z up, metres)\n",
+        world.frame,
+        world.time()
+    ));
+    let (mut bark, mut foliage) = (Vec::new(), Vec::new());
+    world.deformed_bark(&mut bark, &mut foliage);
+    let mut bases = Bases::default();
+    push_group(
+        &mut out,
+        "bark",
+        &bark,
+        &world.bark.uvs,
+        &world.bark.triangles,
+        &mut bases,
+    );
+    if !foliage.is_empty() {
+        push_group(
+            &mut out,
+            "foliage",
+            &foliage,
+            &world.foliage.uvs,
+            &world.foliage.triangles,
+            &mut bases,
+        );
+    }
+    let mut leaf_pos = Vec::new();
+    for (i, leaf) in world.leaves.iter().enumerate() {
+        let t = &world.templates[leaf.template];
+        leaf.world_mesh(&world.rods, t, &mut leaf_pos);
+        push_group(
+            &mut out,
+            &format!("leaf_{i}"),
+            &leaf_pos,
+            &t.mesh.uvs,
+            &t.mesh.triangles,
+            &mut bases,
+        );
+    }
+    out
+}

@@ -1,0 +1,156 @@
+//! Running a world frame by frame and writing what it did: the deformed
+//! meshes per frame (`frames/frame_NNNNN.obj`), `summary.json`
+//! (deterministic: the same scene and seed give the same bytes) and
+//! `timings.json` (wall-clock stage timings, which are not).
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use serde::{Deserialize, Serialize};
+
+use crate::export::{ExportError, world_obj, write_atomic};
+use crate::scene::ResolvedModel;
+use crate::world::{StageTimings, World, WorldCounts, WorldError};
+
+/// A node slower than this counts as at rest, m/s: it moves 3 um in a
+/// frame at 30 frames per second, far below what a frame can show.
+pub const REST_SPEED: f64 = 1e-4;
+
+/// Errors of a run.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// The world failed.
+    #[error(transparent)]
+    World(#[from] WorldError),
+    /// An output could not be written.
+    #[error(transparent)]
+    Export(#[from] ExportError),
+}
+
+/// What to write.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunOptions {
+    /// Output folder.
+    pub out_dir: PathBuf,
+    /// Write meshes every this many frames (0: never).
+    pub obj_every: usize,
+}
+
+/// One frame's figures.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FrameRecord {
+    /// Frame number (1 after the first step).
+    pub frame: u64,
+    /// Simulated time, s.
+    pub time: f64,
+    /// Kinetic energy of rods and leaves, J.
+    pub kinetic_energy: f64,
+    /// Largest node speed, m/s.
+    pub max_speed: f64,
+    /// Displacement of each leaf's apex from its rest position, m.
+    pub leaf_tip_displacement: Vec<f64>,
+}
+
+/// What `summary.json` holds.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunSummary {
+    /// Scene name.
+    pub scene: String,
+    /// Model choices.
+    pub model: ResolvedModel,
+    /// Seed.
+    pub seed: u64,
+    /// Counts.
+    pub counts: WorldCounts,
+    /// Frames simulated.
+    pub frames: u64,
+    /// Simulated time, s.
+    pub sim_time: f64,
+    /// Speed below which a node counts as at rest, m/s.
+    pub rest_speed_m_s: f64,
+    /// Time from which every node stayed slower than `rest_speed_m_s` to
+    /// the end, s; none if it never settled.
+    pub settled_at_s: Option<f64>,
+    /// Per frame.
+    pub history: Vec<FrameRecord>,
+}
+
+/// What `timings.json` holds.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunTimings {
+    /// Wall time of the whole run, s.
+    pub wall_s: f64,
+    /// Per stage of `World::step`, s.
+    pub stages: StageTimings,
+    /// Frames per wall second (simulation only, output excluded).
+    pub frames_per_second: f64,
+}
+
+/// Runs the world for its scene's duration; `progress(frame, total)` is
+/// called after each frame.
+pub fn run(
+    world: &mut World,
+    options: &RunOptions,
+    mut progress: impl FnMut(u64, u64),
+) -> Result<(RunSummary, RunTimings), RunError> {
+    let total = world.frame_count();
+    let rest_apices = world.leaf_apices();
+    let mut history = Vec::with_capacity(total as usize);
+    let start = Instant::now();
+    let mut sim_wall = 0.0;
+    let frames_dir = options.out_dir.join("frames");
+    for _ in 0..total {
+        let t = Instant::now();
+        world.step_frame()?;
+        sim_wall += t.elapsed().as_secs_f64();
+        let apices = world.leaf_apices();
+        history.push(FrameRecord {
+            frame: world.frame,
+            time: world.time(),
+            kinetic_energy: world.kinetic_energy(),
+            max_speed: world.max_speed(),
+            leaf_tip_displacement: apices
+                .iter()
+                .zip(&rest_apices)
+                .map(|(a, b)| (*a - *b).length())
+                .collect(),
+        });
+        if options.obj_every > 0 && world.frame % options.obj_every as u64 == 0 {
+            let path = frames_dir.join(format!("frame_{:05}.obj", world.frame));
+            write_atomic(&path, world_obj(world).as_bytes())?;
+        }
+        progress(world.frame, total);
+    }
+    let settled_at_s = {
+        let mut at = None;
+        for rec in history.iter().rev() {
+            if rec.max_speed < REST_SPEED {
+                at = Some(rec.time);
+            } else {
+                break;
+            }
+        }
+        at
+    };
+    let summary = RunSummary {
+        scene: world.scene.name.clone(),
+        model: world.model.clone(),
+        seed: world.scene.simulation.seed,
+        counts: world.counts(),
+        frames: world.frame,
+        sim_time: world.time(),
+        rest_speed_m_s: REST_SPEED,
+        settled_at_s,
+        history,
+    };
+    let timings = RunTimings {
+        wall_s: start.elapsed().as_secs_f64(),
+        stages: world.timings,
+        frames_per_second: total as f64 / sim_wall.max(f64::MIN_POSITIVE),
+    };
+    let json = serde_json::to_string_pretty(&summary).expect("summaries serialise");
+    write_atomic(&options.out_dir.join("summary.json"), json.as_bytes())?;
+    let json = serde_json::to_string_pretty(&timings).expect("timings serialise");
+    write_atomic(&options.out_dir.join("timings.json"), json.as_bytes())?;
+    Ok((summary, timings))
+}

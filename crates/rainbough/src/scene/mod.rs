@@ -1,0 +1,748 @@
+//! Scenes: what to simulate, as a TOML file users read and write by hand
+//! (`docs/scene-format.md` documents every field), and the built-in
+//! scenes.
+//!
+//! [`Scene`] is the file; [`Scene::from_toml`] parses it, refusing unknown
+//! fields; [`Scene::validate`] checks numbers and limits before anything is
+//! allocated; `crate::world::World::build` turns it into a simulation.
+
+pub mod builtin;
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::leaf::LeafParams;
+use crate::mesh::MeshImport;
+use crate::rod::{DampingModel, Integrator, RodMaterial};
+use crate::skeleton::SkeletonParams;
+use crate::skeleton::procedural::{PetiolePlacement, ProceduralBranch};
+
+/// Most leaves a scene may have.
+pub const MAX_LEAVES: usize = 100_000;
+
+/// Scenes whose estimated memory exceeds this are refused before any
+/// allocation: the project's machines have 24 GiB.
+pub const MAX_MEMORY_BYTES: u64 = 16 << 30;
+
+/// Errors of scene files.
+#[derive(Debug, thiserror::Error)]
+pub enum SceneError {
+    /// The file could not be read.
+    #[error("cannot read scene {path}: {source}")]
+    Io {
+        /// File.
+        path: String,
+        /// Cause.
+        source: std::io::Error,
+    },
+    /// The TOML is malformed, a field is unknown or has the wrong type.
+    #[error("{path}:{line}:{column}: {message}")]
+    Parse {
+        /// File.
+        path: String,
+        /// 1-based line.
+        line: usize,
+        /// 1-based column.
+        column: usize,
+        /// What is wrong, and the nearest valid field name if unknown.
+        message: String,
+    },
+    /// A value is out of range.
+    #[error("{path}: {field} = {value}: expected {expected}")]
+    Invalid {
+        /// File.
+        path: String,
+        /// Dotted field path.
+        field: String,
+        /// The value.
+        value: String,
+        /// What is allowed.
+        expected: String,
+    },
+    /// No built-in scene has that name.
+    #[error("no built-in scene {name:?} (built-in scenes: {known})")]
+    UnknownBuiltin {
+        /// Name asked for.
+        name: String,
+        /// Names that exist.
+        known: String,
+    },
+}
+
+/// The model preset (SPEC.md section 9).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Preset {
+    /// What measurement supports (default).
+    #[default]
+    Physical,
+    /// Every choice as the paper made it.
+    Paper,
+}
+
+/// Impact model (SPEC.md section 5).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ImpactModel {
+    /// Momentum handed over, conserved exactly.
+    Physical,
+    /// The drop's kinetic energy, less a share lost to heat.
+    Paper,
+}
+
+/// Pressure of water on a leaf (SPEC.md section 6).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PressureModel {
+    /// Reaction forces at the drop's point.
+    Physical,
+    /// `P = -G2` scaled by `phi = d / L`.
+    Paper,
+}
+
+/// What holds a drop at rest on a leaf (SPEC.md section 6).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum RetentionModel {
+    /// Furmidge's contact-angle-hysteresis force.
+    Furmidge,
+    /// The paper's constant hydrophilic force H.
+    Constant,
+}
+
+/// Model choices; unset ones follow the preset.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ModelChoices {
+    /// Rod integrator (physical: backward-euler; paper: symplectic-euler,
+    /// the explicit Euler of mass-spring animation: the literal forward
+    /// Euler, `explicit-euler`, amplifies every undamped oscillation at any
+    /// step).
+    pub integrator: Option<Integrator>,
+    /// Back spring ratio (physical: 0; paper: 0.5).
+    pub back_spring_ratio: Option<f64>,
+    /// Impact model, used by the rain stage (physical or paper).
+    pub impact: Option<ImpactModel>,
+    /// Pressure model, used by the water stage (physical or paper).
+    pub pressure: Option<PressureModel>,
+    /// Retention model, used by the water stage (physical: furmidge;
+    /// paper: constant).
+    pub retention: Option<RetentionModel>,
+    /// Rod damping, for materials that do not set theirs (physical:
+    /// along-springs, Kelvin-Voigt; paper: mass, the paper's diagonal
+    /// damping matrix D).
+    pub damping: Option<DampingModel>,
+}
+
+/// The model choices after applying the preset.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ResolvedModel {
+    /// Preset.
+    pub preset: Preset,
+    /// Rod integrator.
+    pub integrator: Integrator,
+    /// Back spring ratio.
+    pub back_spring_ratio: f64,
+    /// Impact model.
+    pub impact: ImpactModel,
+    /// Pressure model.
+    pub pressure: PressureModel,
+    /// Retention model.
+    pub retention: RetentionModel,
+    /// Rod damping model.
+    pub damping: DampingModel,
+}
+
+/// Where the branch comes from.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, rename_all = "lowercase")]
+pub enum BranchSource {
+    /// Grown procedurally.
+    Procedural(ProceduralBranch),
+    /// From a mesh file.
+    Mesh(MeshBranch),
+}
+
+impl Default for BranchSource {
+    fn default() -> Self {
+        Self::Procedural(ProceduralBranch::default())
+    }
+}
+
+/// A branch from a mesh file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MeshBranch {
+    /// OBJ file, relative to the scene file.
+    pub file: PathBuf,
+    /// Conventions of the file.
+    #[serde(default)]
+    pub import: MeshImport,
+    /// Skeleton extraction.
+    #[serde(default)]
+    pub skeleton: SkeletonParams,
+}
+
+/// The branch section of a scene.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct BranchSection {
+    /// Where the branch comes from (default: procedural).
+    pub source: BranchSource,
+    /// Sides of the bark tubes of procedural branches (default: 10).
+    pub bark_sides: usize,
+    /// Sides of the petiole tubes (default: 6).
+    pub petiole_sides: usize,
+    /// Petioles, one per leaf.
+    pub petioles: PetiolePlacement,
+}
+
+impl Default for BranchSection {
+    fn default() -> Self {
+        Self {
+            source: BranchSource::default(),
+            bark_sides: 10,
+            petiole_sides: 6,
+            petioles: PetiolePlacement::default(),
+        }
+    }
+}
+
+/// A scripted poke: an impulse at a time.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Poke {
+    /// When, s.
+    pub time: f64,
+    /// Which leaf (its centre is poked); counts from 0.
+    pub leaf: usize,
+    /// Impulse, N s, world axes (z up).
+    pub impulse: [f64; 3],
+}
+
+/// Simulation settings.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SimulationSection {
+    /// Simulated time, s (default: 2).
+    pub duration: f64,
+    /// Frames per simulated second (default: 30).
+    pub frame_rate: f64,
+    /// Rod steps per frame (default: 10; explicit integrators substep
+    /// further as they need). Backward Euler damps motions with
+    /// `omega h` near 1, so more steps let leaves ring longer.
+    pub steps_per_frame: usize,
+    /// Seed of every random choice (default: 1).
+    pub seed: u64,
+    /// Gravity, m/s^2, z up (default: [0, 0, -9.81]).
+    pub gravity: [f64; 3],
+    /// Scripted pokes (default: none).
+    pub pokes: Vec<Poke>,
+}
+
+impl Default for SimulationSection {
+    fn default() -> Self {
+        Self {
+            duration: 2.0,
+            frame_rate: 30.0,
+            steps_per_frame: 10,
+            seed: 1,
+            gravity: [0.0, 0.0, -9.81],
+            pokes: Vec::new(),
+        }
+    }
+}
+
+/// Camera, for rendering.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CameraSection {
+    /// Position, m (default: none, framed from the scene's bounds).
+    pub position: Option<[f64; 3]>,
+    /// Point looked at, m (default: none, the scene's centre).
+    pub look_at: Option<[f64; 3]>,
+    /// Horizontal field of view, degrees (default: 40).
+    pub fov_deg: f64,
+    /// Image width, pixels (default: 800, as in the paper).
+    pub width: u32,
+    /// Image height, pixels (default: 600).
+    pub height: u32,
+}
+
+impl Default for CameraSection {
+    fn default() -> Self {
+        Self {
+            position: None,
+            look_at: None,
+            fov_deg: 40.0,
+            width: 800,
+            height: 600,
+        }
+    }
+}
+
+/// A light, for rendering.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Light {
+    /// Position, m.
+    pub position: [f64; 3],
+    /// Colour, linear RGB (default: white).
+    #[serde(default = "white")]
+    pub colour: [f64; 3],
+}
+
+fn white() -> [f64; 3] {
+    [1.0, 1.0, 1.0]
+}
+
+/// Output settings.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct OutputSection {
+    /// Output folder, relative to the working directory (default: "out").
+    pub dir: PathBuf,
+    /// Write the deformed meshes as OBJ every this many frames; 0 never
+    /// (default: 1).
+    pub obj_every: usize,
+}
+
+impl Default for OutputSection {
+    fn default() -> Self {
+        Self {
+            dir: PathBuf::from("out"),
+            obj_every: 1,
+        }
+    }
+}
+
+/// A scene file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Scene {
+    /// A name for summaries.
+    pub name: String,
+    /// Model preset (default: physical).
+    pub preset: Preset,
+    /// Single choices overriding the preset.
+    pub model: ModelChoices,
+    /// The branch.
+    pub branch: BranchSection,
+    /// Material of the wood.
+    pub wood: RodMaterial,
+    /// Material of the petioles.
+    pub petiole: RodMaterial,
+    /// Kinds of leaves.
+    pub leaves: Vec<LeafParams>,
+    /// Simulation settings.
+    pub simulation: SimulationSection,
+    /// Camera.
+    pub camera: CameraSection,
+    /// Lights (default: one sun-like light).
+    pub lights: Vec<Light>,
+    /// Output.
+    pub output: OutputSection,
+    /// Where relative paths in the scene start (the scene file's folder).
+    #[serde(skip)]
+    pub base_dir: PathBuf,
+}
+
+/// Default petiole tissue: softer than wood and, as measured on real
+/// petioles, far easier to twist than to bend (Vogel 1992 reports
+/// twist-to-bend ratios EI/GJ of 13 to 100).
+#[must_use]
+pub fn default_petiole_material() -> RodMaterial {
+    RodMaterial {
+        youngs_modulus: 0.3e9,
+        poisson_ratio: 0.3,
+        shear_modulus: Some(0.01e9),
+        density: 1000.0,
+        damping_ratio: 0.08,
+        damping_model: None,
+    }
+}
+
+impl Default for Scene {
+    fn default() -> Self {
+        Self {
+            name: "scene".into(),
+            preset: Preset::Physical,
+            model: ModelChoices::default(),
+            branch: BranchSection::default(),
+            wood: RodMaterial::default(),
+            petiole: default_petiole_material(),
+            leaves: vec![LeafParams::default()],
+            simulation: SimulationSection::default(),
+            camera: CameraSection::default(),
+            lights: vec![Light {
+                position: [2.0, -3.0, 5.0],
+                colour: white(),
+            }],
+            output: OutputSection::default(),
+            base_dir: PathBuf::from("."),
+        }
+    }
+}
+
+/// Levenshtein distance, for "did you mean".
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut prev: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut cur = vec![i + 1];
+        for (j, cb) in b.iter().enumerate() {
+            let sub = prev[j] + usize::from(ca != *cb);
+            cur.push(sub.min(prev[j + 1] + 1).min(cur[j] + 1));
+        }
+        prev = cur;
+    }
+    prev[b.len()]
+}
+
+/// Adds "did you mean" to serde's unknown-field messages.
+fn suggest(message: &str) -> String {
+    // serde: "unknown field `x`, expected one of `a`, `b`" or "expected `a` or `b`".
+    let Some(rest) = message.strip_prefix("unknown field `") else {
+        return message.to_string();
+    };
+    let Some(end) = rest.find('`') else {
+        return message.to_string();
+    };
+    let field = &rest[..end];
+    let candidates: Vec<&str> = rest[end + 1..].split('`').skip(1).step_by(2).collect();
+    match candidates.iter().min_by_key(|c| edit_distance(field, c)) {
+        Some(best) if edit_distance(field, best) <= 3 => {
+            format!("{message} (did you mean `{best}`?)")
+        }
+        _ => message.to_string(),
+    }
+}
+
+/// The commented starter scene `rainbough init` writes: every default,
+/// explained.
+pub const STARTER: &str = include_str!("starter.toml");
+
+impl Scene {
+    /// Reads and parses a scene file; relative paths in it resolve from its
+    /// folder.
+    pub fn load(path: &Path) -> Result<Self, SceneError> {
+        let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io {
+            path: path.display().to_string(),
+            source,
+        })?;
+        let mut scene = Self::from_toml(&text, &path.display().to_string())?;
+        scene.base_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+        if scene.base_dir.as_os_str().is_empty() {
+            scene.base_dir = PathBuf::from(".");
+        }
+        Ok(scene)
+    }
+
+    /// Parses TOML text; `origin` names it in errors.
+    pub fn from_toml(text: &str, origin: &str) -> Result<Self, SceneError> {
+        toml::from_str::<Self>(text).map_err(|e| {
+            let (line, column) = e
+                .span()
+                .map(|s| {
+                    let before = &text[..s.start.min(text.len())];
+                    let line = before.matches('\n').count() + 1;
+                    let column = before
+                        .rfind('\n')
+                        .map_or(before.len(), |i| before.len() - i - 1)
+                        + 1;
+                    (line, column)
+                })
+                .unwrap_or((1, 1));
+            SceneError::Parse {
+                path: origin.to_string(),
+                line,
+                column,
+                message: suggest(e.message()),
+            }
+        })
+    }
+
+    /// The scene as TOML.
+    #[must_use]
+    pub fn to_toml(&self) -> String {
+        toml::to_string_pretty(self).expect("scenes serialise")
+    }
+
+    /// The model choices after the preset.
+    #[must_use]
+    pub fn resolved_model(&self) -> ResolvedModel {
+        let paper = self.preset == Preset::Paper;
+        ResolvedModel {
+            preset: self.preset,
+            integrator: self.model.integrator.unwrap_or(if paper {
+                Integrator::SymplecticEuler
+            } else {
+                Integrator::BackwardEuler
+            }),
+            back_spring_ratio: self.model.back_spring_ratio.unwrap_or(if paper {
+                0.5
+            } else {
+                0.0
+            }),
+            impact: self.model.impact.unwrap_or(if paper {
+                ImpactModel::Paper
+            } else {
+                ImpactModel::Physical
+            }),
+            pressure: self.model.pressure.unwrap_or(if paper {
+                PressureModel::Paper
+            } else {
+                PressureModel::Physical
+            }),
+            retention: self.model.retention.unwrap_or(if paper {
+                RetentionModel::Constant
+            } else {
+                RetentionModel::Furmidge
+            }),
+            damping: self.model.damping.unwrap_or(if paper {
+                DampingModel::Mass
+            } else {
+                DampingModel::AlongSprings
+            }),
+        }
+    }
+
+    /// Total number of leaves.
+    #[must_use]
+    pub fn leaf_count(&self) -> usize {
+        self.leaves.iter().map(|k| k.count).sum()
+    }
+
+    /// Checks numbers and limits (files are checked when the world is
+    /// built). `origin` names the scene in errors.
+    pub fn validate(&self, origin: &str) -> Result<(), SceneError> {
+        let bad = |field: &str, value: String, expected: &str| SceneError::Invalid {
+            path: origin.to_string(),
+            field: field.to_string(),
+            value,
+            expected: expected.to_string(),
+        };
+        let sim = &self.simulation;
+        if !(sim.duration.is_finite() && sim.duration > 0.0 && sim.duration <= 1e5) {
+            return Err(bad(
+                "simulation.duration",
+                sim.duration.to_string(),
+                "a time in (0, 1e5] s",
+            ));
+        }
+        if !(sim.frame_rate.is_finite() && sim.frame_rate > 0.0 && sim.frame_rate <= 10_000.0) {
+            return Err(bad(
+                "simulation.frame_rate",
+                sim.frame_rate.to_string(),
+                "a rate in (0, 10000] per s",
+            ));
+        }
+        if !(1..=100_000).contains(&sim.steps_per_frame) {
+            return Err(bad(
+                "simulation.steps_per_frame",
+                sim.steps_per_frame.to_string(),
+                "1 to 100000",
+            ));
+        }
+        if sim.gravity.iter().any(|g| !g.is_finite()) {
+            return Err(bad(
+                "simulation.gravity",
+                format!("{:?}", sim.gravity),
+                "three finite numbers",
+            ));
+        }
+        for (i, p) in sim.pokes.iter().enumerate() {
+            if !(p.time.is_finite() && p.time >= 0.0) {
+                return Err(bad(
+                    &format!("simulation.pokes[{i}].time"),
+                    p.time.to_string(),
+                    "a time >= 0 s",
+                ));
+            }
+            if p.impulse.iter().any(|x| !x.is_finite()) {
+                return Err(bad(
+                    &format!("simulation.pokes[{i}].impulse"),
+                    format!("{:?}", p.impulse),
+                    "finite",
+                ));
+            }
+            if p.leaf >= self.leaf_count() {
+                return Err(bad(
+                    &format!("simulation.pokes[{i}].leaf"),
+                    p.leaf.to_string(),
+                    &format!("a leaf index below {}", self.leaf_count()),
+                ));
+            }
+        }
+        if let Some(r) = self.model.back_spring_ratio
+            && !(r.is_finite() && r >= 0.0)
+        {
+            return Err(bad(
+                "model.back_spring_ratio",
+                r.to_string(),
+                "a finite number >= 0",
+            ));
+        }
+        for (name, m) in [("wood", &self.wood), ("petiole", &self.petiole)] {
+            m.validate().map_err(|e| match e {
+                crate::rod::RodError::InvalidParameter {
+                    field,
+                    value,
+                    expected,
+                } => bad(&format!("{name}.{field}"), value.to_string(), expected),
+                other => bad(name, String::new(), &other.to_string()),
+            })?;
+        }
+        if self.leaf_count() > MAX_LEAVES {
+            return Err(bad(
+                "leaves[].count",
+                self.leaf_count().to_string(),
+                &format!("at most {MAX_LEAVES} leaves in all"),
+            ));
+        }
+        for (i, k) in self.leaves.iter().enumerate() {
+            k.validate().map_err(|e| match e {
+                crate::leaf::LeafError::InvalidParameter {
+                    field,
+                    value,
+                    expected,
+                } => bad(
+                    &format!("leaves[{i}].{field}"),
+                    value.to_string(),
+                    &expected,
+                ),
+                other => bad(&format!("leaves[{i}]"), String::new(), &other.to_string()),
+            })?;
+        }
+        for (field, v) in [
+            ("branch.bark_sides", self.branch.bark_sides),
+            ("branch.petiole_sides", self.branch.petiole_sides),
+        ] {
+            if !(3..=64).contains(&v) {
+                return Err(bad(field, v.to_string(), "3 to 64"));
+            }
+        }
+        match &self.branch.source {
+            BranchSource::Procedural(p) => p.validate().map_err(|e| match e {
+                crate::skeleton::SkeletonError::InvalidParameter {
+                    field,
+                    value,
+                    expected,
+                } => bad(
+                    &format!("branch.source.procedural.{field}"),
+                    value.to_string(),
+                    expected,
+                ),
+                other => bad(
+                    "branch.source.procedural",
+                    String::new(),
+                    &other.to_string(),
+                ),
+            })?,
+            BranchSource::Mesh(m) => {
+                let s = m.import.scale;
+                if !(s.is_finite() && s > 0.0) {
+                    return Err(bad(
+                        "branch.source.mesh.import.scale",
+                        s.to_string(),
+                        "a finite number > 0",
+                    ));
+                }
+            }
+        }
+        self.branch.petioles.validate().map_err(|e| match e {
+            crate::skeleton::SkeletonError::InvalidParameter {
+                field,
+                value,
+                expected,
+            } => bad(
+                &format!("branch.petioles.{field}"),
+                value.to_string(),
+                expected,
+            ),
+            other => bad("branch.petioles", String::new(), &other.to_string()),
+        })?;
+        let estimate = self.memory_estimate();
+        if estimate > MAX_MEMORY_BYTES {
+            return Err(bad(
+                "leaves",
+                format!("{} leaves", self.leaf_count()),
+                &format!(
+                    "a scene that fits in memory: this one needs about {:.1} GiB, the limit is {} GiB",
+                    estimate as f64 / f64::from(1 << 30),
+                    MAX_MEMORY_BYTES >> 30
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Estimated peak memory, bytes: leaf textures per kind, the water grid
+    /// per leaf as if every cell were wet (an upper bound: grids are
+    /// allocated as water arrives), meshes and rods.
+    #[must_use]
+    pub fn memory_estimate(&self) -> u64 {
+        let mut total: u64 = 0;
+        for k in &self.leaves {
+            let n = k.resolution as u64;
+            // Four texture layers shared by the kind, 13 bytes a texel.
+            total += n * n * 13;
+            // Water height and wetness per cell (8 bytes), per leaf.
+            total += k.count as u64 * n * n * 8;
+            let verts = ((k.mesh_rows + 1) * (k.mesh_cols + 1)) as u64;
+            total += k.count as u64 * (verts * 48 + 3 * 2000);
+        }
+        total + (50 << 20)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_scene_round_trips_through_toml() {
+        let s = Scene::default();
+        let text = s.to_toml();
+        let back = Scene::from_toml(&text, "x").unwrap();
+        assert_eq!(back, s);
+    }
+
+    #[test]
+    fn the_starter_scene_is_the_default_scene() {
+        // Docs and defaults must agree: the commented starter file lists
+        // every default.
+        let s = Scene::from_toml(STARTER, "starter.toml").unwrap();
+        assert_eq!(s, Scene::default());
+    }
+
+    #[test]
+    fn unknown_field_gets_a_suggestion_and_a_position() {
+        let err =
+            Scene::from_toml("name = \"a\"\n[simulation]\ndurtion = 3\n", "s.toml").unwrap_err();
+        let msg = err.to_string();
+        assert!(msg.starts_with("s.toml:3:1:"), "{msg}");
+        assert!(msg.contains("did you mean `duration`"), "{msg}");
+    }
+
+    #[test]
+    fn presets_resolve() {
+        let paper = Scene {
+            preset: Preset::Paper,
+            ..Scene::default()
+        };
+        assert_eq!(
+            paper.resolved_model().integrator,
+            Integrator::SymplecticEuler
+        );
+        let mut over = paper.clone();
+        over.model.integrator = Some(Integrator::BackwardEuler);
+        assert_eq!(over.resolved_model().integrator, Integrator::BackwardEuler);
+        assert_eq!(over.resolved_model().impact, ImpactModel::Paper);
+        assert_eq!(
+            Scene::default().resolved_model().retention,
+            RetentionModel::Furmidge
+        );
+    }
+}
