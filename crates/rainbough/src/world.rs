@@ -25,20 +25,20 @@ pub enum WorldError {
     #[error(transparent)]
     Mesh(#[from] MeshError),
     /// No skeleton could be made.
-    #[error("{origin}: {source}")]
+    #[error("{origin}: {reason}")]
     Skeleton {
         /// Scene or mesh file.
         origin: String,
         /// Cause.
-        source: SkeletonError,
+        reason: SkeletonError,
     },
     /// A leaf could not be made.
-    #[error("{origin}: {source}")]
+    #[error("{origin}: {reason}")]
     Leaf {
         /// Scene.
         origin: String,
         /// Cause.
-        source: LeafError,
+        reason: LeafError,
     },
     /// Building or stepping the rods failed.
     #[error(transparent)]
@@ -54,7 +54,7 @@ impl WorldError {
             self,
             Self::Rod(RodError::Unstable { .. })
                 | Self::Leaf {
-                    source: LeafError::Rod(RodError::Unstable { .. }),
+                    reason: LeafError::Rod(RodError::Unstable { .. }),
                     ..
                 }
         )
@@ -143,9 +143,9 @@ impl World {
         let seed = scene.simulation.seed;
         let skel_err = |o: &str| {
             let o = o.to_string();
-            move |source| WorldError::Skeleton {
+            move |reason| WorldError::Skeleton {
                 origin: o.clone(),
-                source,
+                reason,
             }
         };
         // The branch skeleton, and foliage from a mesh file.
@@ -159,6 +159,8 @@ impl World {
                 BranchSource::Mesh(m) => {
                     let path = scene.base_dir.join(&m.file);
                     let loaded = load_obj(&path, &m.import)?;
+                    crate::skeleton::check_elongation(&loaded.bark)
+                        .map_err(skel_err(&loaded.path))?;
                     let (lo, hi) = loaded.bark.bounds();
                     let (welded, _) = loaded.bark.welded(1e-6 * (hi - lo).length());
                     let s = extract(&welded, &m.skeleton, seed).map_err(skel_err(&loaded.path))?;
@@ -237,10 +239,10 @@ impl World {
         // Leaves.
         let mut templates = Vec::new();
         for kind in &scene.leaves {
-            templates.push(LeafTemplate::new(kind, &scene.base_dir).map_err(|source| {
+            templates.push(LeafTemplate::new(kind, &scene.base_dir).map_err(|reason| {
                 WorldError::Leaf {
                     origin: origin.to_string(),
-                    source,
+                    reason,
                 }
             })?);
         }
@@ -249,9 +251,9 @@ impl World {
         for (t, kind) in scene.leaves.iter().enumerate() {
             for _ in 0..kind.count {
                 let leaf = Leaf::attach(&mut rods, petiole_rods[next], t, &templates[t]).map_err(
-                    |source| WorldError::Leaf {
+                    |reason| WorldError::Leaf {
                         origin: origin.to_string(),
-                        source,
+                        reason,
                     },
                 )?;
                 leaves.push(leaf);

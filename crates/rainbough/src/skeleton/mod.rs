@@ -66,15 +66,19 @@ const SPLIT_SECTION_RADII: f64 = 1.5;
 /// a twig tip made of a handful of vertices has no measurable girth.
 const MIN_GIRTH_SHARE: f64 = 0.1;
 
+/// K-means restarts of the final clustering.
+const KMEANS_RESTARTS: usize = 4;
+
 /// Clusters of the pilot pass that estimates length and girth.
 const PILOT_CLUSTERS: usize = 4;
 
 /// Fewest distinct vertices a mesh needs for a skeleton (two clusters).
 pub const MIN_SKELETON_VERTICES: usize = 2 * MIN_VERTICES_PER_CLUSTER;
 
-/// A mesh whose extent along its main axis is below this multiple of its
-/// mean radius is too round to be a branch.
-const MIN_SLENDERNESS: f64 = 2.0;
+/// A mesh whose vertices spread along their main axis less than this
+/// multiple of their spread across it is too round to be a branch: a
+/// sphere or a cube gives 1, the stubbiest test trunk (a box) about 2.
+const MIN_ELONGATION: f64 = 1.25;
 
 /// How to extract a skeleton.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -281,20 +285,27 @@ pub fn extract(
             ((length / spacing).round() as usize + 1).clamp(2, max_k)
         }
     };
-    let clusters = kmeans(points, k, params.iterations, &mut rng);
+    // Restarts from different seeds; the lowest within-cluster sum of
+    // squares wins (a cross-section split in two costs more than whole
+    // slabs).
+    let clusters = (0..KMEANS_RESTARTS)
+        .map(|_| kmeans(points, k, params.iterations, &mut rng))
+        .min_by(|a, b| inertia(points, a).total_cmp(&inertia(points, b)))
+        .expect("at least one restart");
     let girth = mean_cluster_radius(points, &clusters);
     let clusters = merge_close(points, clusters, SPLIT_SECTION_RADII * girth);
     let mut skeleton = order(points, &clusters)?;
     skeleton.refine(MAX_SEGMENT_RADII);
-    let radius = mean_cluster_radius(points, &clusters);
-    let extent = main_extent(points);
-    if extent < MIN_SLENDERNESS * radius {
-        return Err(SkeletonError::Unusable(format!(
-            "the mesh is too round for a branch: it spans {extent:.4} along its main axis for a mean radius of \
-             {radius:.4} (at least {MIN_SLENDERNESS} radii expected)"
-        )));
-    }
     Ok(skeleton)
+}
+
+/// Sum of squared distances of points to their cluster centres.
+fn inertia(points: &[DVec3], clusters: &Clusters) -> f64 {
+    points
+        .iter()
+        .zip(&clusters.labels)
+        .map(|(p, &l)| p.distance_squared(clusters.centres[l]))
+        .sum()
 }
 
 /// Merges clusters whose centres are closer than `tol`, and recomputes
@@ -333,6 +344,72 @@ fn merge_close(points: &[DVec3], mut clusters: Clusters, tol: f64) -> Clusters {
         .map(|(s, &c)| *s / c.max(1) as f64)
         .collect();
     clusters
+}
+
+/// Ratio of the largest to the second principal standard deviation of a
+/// surface, weighting every triangle by its area (1 for a sphere or a
+/// cube, large for a rod). Vertex counts would bias it: a UV sphere's
+/// vertices crowd at its poles.
+#[must_use]
+pub fn surface_elongation(mesh: &crate::mesh::TriMesh) -> f64 {
+    let tri = |t: &[u32; 3]| t.map(|i| mesh.positions[i as usize]);
+    let area = |p: [DVec3; 3]| 0.5 * (p[1] - p[0]).cross(p[2] - p[0]).length();
+    let total: f64 = mesh.triangles.iter().map(|t| area(tri(t))).sum();
+    if total <= 0.0 {
+        return 0.0;
+    }
+    let mean = mesh
+        .triangles
+        .iter()
+        .map(|t| {
+            let p = tri(t);
+            area(p) * (p[0] + p[1] + p[2]) / 3.0
+        })
+        .sum::<DVec3>()
+        / total;
+    let mut cov = glam::DMat3::ZERO;
+    for t in &mesh.triangles {
+        let p = tri(t);
+        let w = area(p) / total;
+        // The second moment of a triangle about `mean`, from its vertices
+        // and its centroid (exact for the uniform density of a triangle).
+        let c = (p[0] + p[1] + p[2]) / 3.0 - mean;
+        cov += glam::DMat3::from_cols(c * c.x, c * c.y, c * c.z) * (0.75 * w);
+        for q in p {
+            let d = q - mean;
+            cov += glam::DMat3::from_cols(d * d.x, d * d.y, d * d.z) * (w / 12.0);
+        }
+    }
+    let a1 = principal_of(cov);
+    let l1 = a1.dot(cov * a1);
+    let deflated = cov - glam::DMat3::from_cols(a1 * a1.x, a1 * a1.y, a1 * a1.z) * l1;
+    let a2 = principal_of(deflated);
+    let l2 = a2.dot(deflated * a2).max(f64::MIN_POSITIVE);
+    (l1 / l2).sqrt()
+}
+
+/// Checks that a branch mesh is elongated enough to be a branch.
+pub fn check_elongation(mesh: &crate::mesh::TriMesh) -> Result<(), SkeletonError> {
+    let aspect = surface_elongation(mesh);
+    if aspect < MIN_ELONGATION {
+        return Err(SkeletonError::Unusable(format!(
+            "the mesh is too round for a branch: its surface spreads {aspect:.2} times as far along its main \
+             axis as across it (at least {MIN_ELONGATION} expected)"
+        )));
+    }
+    Ok(())
+}
+
+fn principal_of(cov: glam::DMat3) -> DVec3 {
+    let mut axis = DVec3::new(0.577, 0.578, 0.579);
+    for _ in 0..100 {
+        let next = cov * axis;
+        if next.length_squared() == 0.0 {
+            return axis;
+        }
+        axis = next.normalize();
+    }
+    axis
 }
 
 /// Extent of the points along their principal axis (power iteration on the

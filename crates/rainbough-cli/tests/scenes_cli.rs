@@ -1,0 +1,286 @@
+//! End-to-end tests of `run`, `validate`, `init` and `scenes`, and of bad
+//! input: every case exits with code 2 and a message naming the file and
+//! the field or line, never a panic.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn rainbough(args: &[&str], dir: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_rainbough"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("the binary runs")
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("rainbough-cli-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// Asserts exit code 2 and that stderr contains every needle.
+fn refused(o: &Output, needles: &[&str]) {
+    let e = stderr(o);
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "expected exit code 2, got {:?}: {e}",
+        o.status.code()
+    );
+    assert!(!e.contains("panicked"), "{e}");
+    for n in needles {
+        assert!(e.contains(n), "message lacks {n:?}: {e}");
+    }
+}
+
+#[test]
+fn scenes_lists_the_builtins() {
+    let d = temp_dir("scenes");
+    let o = rainbough(&["scenes"], &d);
+    let text = String::from_utf8_lossy(&o.stdout);
+    for name in [
+        "default",
+        "single-leaf",
+        "table1-1",
+        "table1-2",
+        "table1-3",
+        "tree",
+    ] {
+        assert!(text.contains(name), "{text}");
+    }
+}
+
+#[test]
+fn init_writes_a_scene_that_validates_and_runs() {
+    let d = temp_dir("init");
+    let o = rainbough(&["init", "my.toml"], &d);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = rainbough(&["init", "my.toml"], &d);
+    refused(&o, &["my.toml exists", "--force"]);
+    let o = rainbough(&["validate", "my.toml", "--json"], &d);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let last = String::from_utf8_lossy(&o.stdout)
+        .lines()
+        .last()
+        .unwrap()
+        .to_string();
+    let v: serde_json::Value = serde_json::from_str(&last).unwrap();
+    for key in [
+        "rods", "rings", "nodes", "springs", "leaves", "vertices", "facets",
+    ] {
+        assert!(v[key].as_u64().is_some_and(|n| n > 0), "{key} in {v}");
+    }
+    let o = rainbough(&["run", "my.toml", "--duration", "0.2", "--out", "o"], &d);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("o/summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["frames"], 6);
+    assert!(d.join("o/frames/frame_00006.obj").exists());
+    assert!(d.join("o/timings.json").exists());
+}
+
+#[test]
+fn validate_a_bare_mesh() {
+    let d = temp_dir("mesh");
+    let mesh = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../rainbough/tests/data/meshes/quaternius-willow-y-fork-branch.obj");
+    let o = rainbough(
+        &[
+            "validate",
+            "--mesh",
+            mesh.to_str().unwrap(),
+            "--up",
+            "y",
+            "--unit",
+            "m",
+            "--json",
+        ],
+        &d,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    // The same mesh read as centimetres is a hundred times smaller but
+    // still a branch.
+    let o = rainbough(
+        &["validate", "--mesh", mesh.to_str().unwrap(), "--unit", "cm"],
+        &d,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
+#[test]
+fn a_missing_scene_file() {
+    let d = temp_dir("missing");
+    refused(&rainbough(&["validate", "nope.toml"], &d), &["nope.toml"]);
+    refused(
+        &rainbough(&["validate", "--mesh", "nope.obj"], &d),
+        &["nope.obj"],
+    );
+    refused(
+        &rainbough(&["validate", "--builtin", "forest"], &d),
+        &["forest", "default"],
+    );
+}
+
+fn scene_error(name: &str, text: &str, needles: &[&str]) {
+    let d = temp_dir(name);
+    std::fs::write(d.join("s.toml"), text).unwrap();
+    refused(&rainbough(&["validate", "s.toml"], &d), needles);
+}
+
+#[test]
+fn malformed_toml_names_line_and_column() {
+    scene_error(
+        "malformed",
+        "name = \"x\"\n[simulation\nduration = 2\n",
+        &["s.toml:2:"],
+    );
+}
+
+#[test]
+fn unknown_field_suggests_the_nearest() {
+    scene_error(
+        "unknown",
+        "[wood]\nyoungs_modulos = 1e9\n",
+        &[
+            "s.toml:2:1",
+            "youngs_modulos",
+            "did you mean `youngs_modulus`",
+        ],
+    );
+}
+
+#[test]
+fn wrong_type() {
+    scene_error(
+        "type",
+        "[simulation]\nduration = \"long\"\n",
+        &["s.toml:2:", "string"],
+    );
+}
+
+#[test]
+fn out_of_range_and_non_finite_numbers() {
+    scene_error(
+        "range",
+        "[simulation]\nduration = -1.0\n",
+        &["s.toml", "simulation.duration", "-1"],
+    );
+    scene_error(
+        "nan",
+        "[wood]\ndensity = nan\n",
+        &["s.toml", "wood.density", "NaN"],
+    );
+    scene_error(
+        "res",
+        "[[leaves]]\nresolution = 8192\n",
+        &["s.toml", "leaves[0].resolution", "4096"],
+    );
+    scene_error(
+        "mem",
+        "[[leaves]]\ncount = 100000\nresolution = 4096\n",
+        &["s.toml", "memory", "GiB"],
+    );
+    scene_error(
+        "poke",
+        "[simulation]\npokes = [{ time = 0.1, leaf = 9, impulse = [0.0, 0.0, 1.0] }]\n",
+        &["pokes[0].leaf"],
+    );
+}
+
+fn obj_error(name: &str, obj: &str, needles: &[&str]) {
+    let d = temp_dir(name);
+    std::fs::write(d.join("m.obj"), obj).unwrap();
+    refused(&rainbough(&["validate", "--mesh", "m.obj"], &d), needles);
+}
+
+#[test]
+fn bad_meshes() {
+    obj_error(
+        "noface",
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\n",
+        &["m.obj", "no", "faces"],
+    );
+    obj_error(
+        "nan",
+        "v 0 0 0\nv 1 0 0\nv nan 1 0\nf 1 2 3\n",
+        &["m.obj", "line 3", "non-finite"],
+    );
+    obj_error(
+        "index",
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 7\n",
+        &["m.obj", "line 4", "vertex 7"],
+    );
+    // A long thin strip, but only four vertices.
+    obj_error(
+        "small",
+        "v 0 0 0\nv 0.1 0 0\nv 0 5 0\nv 0.1 5 0\nf 1 2 4\nf 1 4 3\n",
+        &["m.obj", "distinct vertices"],
+    );
+    // A sphere is too round to be a branch.
+    let mut sphere = String::new();
+    let (n, m) = (16, 12);
+    for i in 0..=m {
+        let th = std::f64::consts::PI * i as f64 / m as f64;
+        for j in 0..n {
+            let ph = std::f64::consts::TAU * j as f64 / n as f64;
+            sphere += &format!(
+                "v {} {} {}\n",
+                th.sin() * ph.cos(),
+                th.cos(),
+                th.sin() * ph.sin()
+            );
+        }
+    }
+    for i in 0..m {
+        for j in 0..n {
+            let a = i * n + j + 1;
+            let b = i * n + (j + 1) % n + 1;
+            sphere += &format!("f {a} {b} {} {}\n", b + n, a + n);
+        }
+    }
+    obj_error("round", &sphere, &["m.obj", "too round"]);
+}
+
+#[test]
+fn bad_leaf_textures() {
+    let d = temp_dir("png");
+    std::fs::write(d.join("notpng.png"), "hello").unwrap();
+    image::RgbaImage::new(16, 16)
+        .save(d.join("small.png"))
+        .unwrap();
+    std::fs::write(
+        d.join("a.toml"),
+        "[[leaves]]\noutline_png = \"notpng.png\"\n",
+    )
+    .unwrap();
+    refused(
+        &rainbough(&["validate", "a.toml"], &d),
+        &["notpng.png", "not a PNG"],
+    );
+    std::fs::write(d.join("b.toml"), "[[leaves]]\ncolour_png = \"small.png\"\n").unwrap();
+    refused(
+        &rainbough(&["validate", "b.toml"], &d),
+        &["small.png", "16 x 16", "128 x 128"],
+    );
+    // A full-size PNG with an alpha outline works.
+    let mut img = image::RgbaImage::new(128, 128);
+    for (x, y, p) in img.enumerate_pixels_mut() {
+        let (u, v) = (x as f64 / 128.0, (y as f64 / 128.0 - 0.5) * 2.0);
+        let inside = v.abs() < (u * (1.0 - u)).sqrt() * 2.0;
+        *p = image::Rgba([40, 120, 30, if inside { 255 } else { 0 }]);
+    }
+    img.save(d.join("outline.png")).unwrap();
+    std::fs::write(
+        d.join("c.toml"),
+        "[[leaves]]\noutline_png = \"outline.png\"\n",
+    )
+    .unwrap();
+    let o = rainbough(&["validate", "c.toml"], &d);
+    assert!(o.status.success(), "{}", stderr(&o));
+}
