@@ -343,3 +343,31 @@ fn same_scene_and_seed_give_the_same_bytes() {
     assert_eq!(a, b, "two runs differ");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_poked_leaf_springs_back_and_rings_down() {
+    // An impulse on a leaf at rest moves it; damping brings it back to the
+    // same rest pose (a linear elastic system has one equilibrium).
+    let mut scene = builtin("single-leaf").unwrap();
+    scene.simulation.pokes = vec![rainbough::scene::Poke {
+        time: 1.5,
+        leaf: 0,
+        impulse: [0.0, 0.0, -2e-4],
+    }];
+    let mut world = World::build(&scene, "single-leaf").unwrap();
+    while world.time() < 1.45 {
+        world.step_frame().unwrap();
+    }
+    let rest = world.leaf_apices()[0];
+    let mut peak = 0.0f64;
+    while world.time() < 6.0 {
+        world.step_frame().unwrap();
+        peak = peak.max(world.leaf_apices()[0].distance(rest));
+    }
+    let end = world.leaf_apices()[0].distance(rest);
+    assert!(peak > 2e-3, "the poke moved the apex only {peak} m");
+    assert!(
+        end < 1e-3 * peak.max(1e-3) + 1e-6,
+        "the apex ended {end} m from rest (peak {peak} m)"
+    );
+}

@@ -663,6 +663,40 @@ impl Scene {
             ),
             other => bad("branch.petioles", String::new(), &other.to_string()),
         })?;
+        let cam = &self.camera;
+        if !(cam.fov_deg.is_finite() && cam.fov_deg > 1.0 && cam.fov_deg < 179.0) {
+            return Err(bad(
+                "camera.fov_deg",
+                cam.fov_deg.to_string(),
+                "an angle in (1, 179) degrees",
+            ));
+        }
+        for (field, v) in [("camera.width", cam.width), ("camera.height", cam.height)] {
+            if !(16..=16384).contains(&v) {
+                return Err(bad(field, v.to_string(), "16 to 16384 pixels"));
+            }
+        }
+        for (field, v) in [
+            ("camera.position", cam.position),
+            ("camera.look_at", cam.look_at),
+        ] {
+            if let Some(p) = v
+                && p.iter().any(|x| !x.is_finite())
+            {
+                return Err(bad(field, format!("{p:?}"), "three finite numbers"));
+            }
+        }
+        for (i, l) in self.lights.iter().enumerate() {
+            if l.position.iter().chain(&l.colour).any(|x| !x.is_finite())
+                || l.colour.iter().any(|c| *c < 0.0)
+            {
+                return Err(bad(
+                    &format!("lights[{i}]"),
+                    format!("{l:?}"),
+                    "a finite position and a colour >= 0",
+                ));
+            }
+        }
         let estimate = self.memory_estimate();
         if estimate > MAX_MEMORY_BYTES {
             return Err(bad(
