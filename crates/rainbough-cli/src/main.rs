@@ -207,6 +207,22 @@ impl From<anyhow::Error> for Failure {
     }
 }
 
+/// Prints a line to stdout; a closed pipe (`| head`) ends the program
+/// quietly instead of panicking.
+macro_rules! out {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let mut stdout = std::io::stdout().lock();
+        if let Err(e) = writeln!(stdout, $($arg)*) {
+            if e.kind() == std::io::ErrorKind::BrokenPipe {
+                std::process::exit(0);
+            }
+            eprintln!("error: cannot write to stdout: {e}");
+            std::process::exit(1);
+        }
+    }};
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match run(cli) {
@@ -237,7 +253,7 @@ fn run(cli: Cli) -> Result<(), Failure> {
         Command::Init(args) => init(&args),
         Command::Scenes => {
             for (name, about) in builtin::BUILTIN {
-                println!("{name:<12} {about}");
+                out!("{name:<12} {about}");
             }
             Ok(())
         }
@@ -284,19 +300,24 @@ fn validate(args: &ValidateArgs) -> Result<(), Failure> {
     let world = World::build(&scene, &origin).map_err(anyhow::Error::from)?;
     let c = world.counts();
     let model = &world.model;
-    println!("{origin}: valid");
-    println!(
-        "  preset {:?}, integrator {}",
-        model.preset,
-        model.integrator.name()
-    );
-    println!(
+    out!("{origin}: valid");
+    let preset = match model.preset {
+        rainbough::scene::Preset::Physical => "physical",
+        rainbough::scene::Preset::Paper => "paper",
+    };
+    out!("  preset {preset}, integrator {}", model.integrator.name());
+    out!(
         "  rods {} ({} petioles), rings {}, nodes {}, springs {} (+{} back springs)",
-        c.rods, c.petioles, c.rings, c.nodes, c.springs, c.back_springs
+        c.rods,
+        c.petioles,
+        c.rings,
+        c.nodes,
+        c.springs,
+        c.back_springs
     );
-    println!("  leaves {}, grid sizes {:?}", c.leaves, c.grid_sizes);
-    println!("  mesh vertices {}, facets {}", c.vertices, c.facets);
-    println!(
+    out!("  leaves {}, grid sizes {:?}", c.leaves, c.grid_sizes);
+    out!("  mesh vertices {}, facets {}", c.vertices, c.facets);
+    out!(
         "  memory estimate {:.1} MiB",
         c.memory_estimate_bytes as f64 / f64::from(1 << 20)
     );
@@ -315,12 +336,19 @@ fn validate(args: &ValidateArgs) -> Result<(), Failure> {
             "grid_sizes": c.grid_sizes,
             "memory_estimate_bytes": c.memory_estimate_bytes,
         });
-        println!("{v}");
+        out!("{v}");
     }
     Ok(())
 }
 
 fn init(args: &InitArgs) -> Result<(), Failure> {
+    if args.path.is_dir() {
+        return Err(anyhow::Error::new(BadInput(format!(
+            "{} is a folder; give a file name",
+            args.path.display()
+        )))
+        .into());
+    }
     if args.path.exists() && !args.force {
         return Err(anyhow::Error::new(BadInput(format!(
             "{} exists; pass --force to overwrite it",
@@ -346,7 +374,20 @@ fn run_scene(args: &RunArgs) -> Result<(), Failure> {
         scene.simulation.seed = s;
     }
     let mut world = World::build(&scene, &origin).map_err(anyhow::Error::from)?;
-    let out_dir = args.out.clone().unwrap_or_else(|| scene.output.dir.clone());
+    // --out is relative to the working directory; the scene's output.dir to
+    // the scene file's folder.
+    let out_dir = args
+        .out
+        .clone()
+        .unwrap_or_else(|| scene.base_dir.join(&scene.output.dir));
+    if out_dir.exists() && !out_dir.is_dir() {
+        return Err(anyhow::Error::new(BadInput(format!(
+            "output folder {} is a file; give a folder",
+            out_dir.display()
+        )))
+        .into());
+    }
+    rainbough::run::clear_frames(&out_dir).map_err(anyhow::Error::from)?;
     let options = RunOptions {
         out_dir: out_dir.clone(),
         obj_every: scene.output.obj_every,
@@ -445,24 +486,31 @@ fn print_rod_result(r: &CantileverResult, json: bool) {
         "twist" => ("tip twist", "rad", "twist_rad"),
         _ => ("tip deflection", "m", "tip_deflection_m"),
     };
-    println!(
+    out!(
         "cantilever {} with {} elements, {}",
-        r.mode, r.elements, r.integrator
+        r.mode,
+        r.elements,
+        r.integrator
     );
-    println!("  {label:<24} {:.6e} {unit}", r.value);
-    println!("  {:<24} {:.6e} {unit}", "Euler-Bernoulli", r.reference);
-    println!("  {:<24} {:+.4} %", "relative error", r.rel_error * 100.0);
-    println!(
+    out!("  {label:<24} {:.6e} {unit}", r.value);
+    out!("  {:<24} {:.6e} {unit}", "Euler-Bernoulli", r.reference);
+    out!("  {:<24} {:+.4} %", "relative error", r.rel_error * 100.0);
+    out!(
         "  {:<24} {:.3e} s (substep {:.3e} s)",
-        "time step", r.dt, r.substep_dt
+        "time step",
+        r.dt,
+        r.substep_dt
     );
-    println!(
+    out!(
         "  {:<24} {:.3} s simulated in {:.3} s",
-        "time", r.sim_time, r.wall_s
+        "time",
+        r.sim_time,
+        r.wall_s
     );
-    println!(
+    out!(
         "  {:<24} {:.4} s per simulated s",
-        "speed", r.wall_per_sim_s
+        "speed",
+        r.wall_per_sim_s
     );
     if json {
         let mut obj = serde_json::json!({
@@ -479,6 +527,6 @@ fn print_rod_result(r: &CantileverResult, json: bool) {
             "final_tip_speed_m_s": r.final_tip_speed,
         });
         obj[key] = serde_json::json!(r.value);
-        println!("{obj}");
+        out!("{obj}");
     }
 }

@@ -86,6 +86,31 @@ pub struct RunTimings {
     pub frames_per_second: f64,
 }
 
+/// Removes the `frames/frame_NNNNN.obj` files an earlier run left in
+/// `out_dir`, so the folder shows only this run's frames. Other files are
+/// left alone.
+pub fn clear_frames(out_dir: &std::path::Path) -> Result<(), ExportError> {
+    let dir = out_dir.join("frames");
+    let Ok(entries) = std::fs::read_dir(&dir) else {
+        return Ok(());
+    };
+    for entry in entries.flatten() {
+        let name = entry.file_name();
+        let name = name.to_string_lossy();
+        let ours = name
+            .strip_prefix("frame_")
+            .and_then(|r| r.strip_suffix(".obj"))
+            .is_some_and(|d| !d.is_empty() && d.bytes().all(|b| b.is_ascii_digit()));
+        if ours {
+            std::fs::remove_file(entry.path()).map_err(|reason| ExportError {
+                path: entry.path().display().to_string(),
+                reason,
+            })?;
+        }
+    }
+    Ok(())
+}
+
 /// Runs the world for its scene's duration; `progress(frame, total)` is
 /// called after each frame.
 pub fn run(

@@ -260,6 +260,7 @@ impl World {
                 next += 1;
             }
         }
+        rods.update_derived();
         Ok(Self {
             pokes_done: vec![false; scene.simulation.pokes.len()],
             scene: scene.clone(),

@@ -196,3 +196,42 @@ fn an_impulse_changes_momentum_by_exactly_itself() {
         "{gained} vs {ke}"
     );
 }
+
+#[test]
+fn raw_spring_constants_override_the_calibration() {
+    use rainbough::rod::{RawSprings, SpringKind};
+    let raw = RawSprings {
+        ring: 5.0e5,
+        longitudinal: 1.0e5,
+        shear: 2.0e5,
+        flexion: 3.0e4,
+        node_radius: 2e-3,
+    };
+    let mut spec = RodSpec::straight(DVec3::ZERO, DVec3::X * 0.2, 8, 2.5e-3, material());
+    spec.springs = Some(raw);
+    let mut sys = RodSystem::new(RodParams::default()).unwrap();
+    let rod = sys.add_rod(spec).unwrap();
+    let springs = sys.springs();
+    for s in 0..springs.len() {
+        let want = match springs.kind[s] {
+            SpringKind::RingEdge => raw.ring,
+            SpringKind::Longitudinal => raw.longitudinal,
+            SpringKind::Shear => raw.shear,
+            SpringKind::Flexion => raw.flexion,
+            SpringKind::Attachment => unreachable!("no attachments here"),
+        };
+        assert_eq!(springs.stiffness[s], want);
+    }
+    // The nodes sit at the given radius from the axis.
+    let ring = sys.rod(rod).unwrap().rings[3];
+    let f = sys.ring_frame(ring).unwrap();
+    for n in sys.ring_nodes(ring).unwrap() {
+        let d = (sys.positions()[n.0 as usize] - f.origin).length();
+        assert!((d - raw.node_radius).abs() < 1e-12, "{d}");
+    }
+    // Negative constants are refused.
+    let mut bad = RodSpec::straight(DVec3::ZERO, DVec3::X * 0.2, 8, 2.5e-3, material());
+    bad.springs = Some(RawSprings { shear: -1.0, ..raw });
+    let msg = sys.add_rod(bad).unwrap_err().to_string();
+    assert!(msg.contains("springs.shear"), "{msg}");
+}

@@ -29,6 +29,10 @@ use crate::rod::{
 /// Damping ratio of the first mode used to settle the static modes.
 pub const STATIC_DAMPING_RATIO: f64 = 0.5;
 
+/// Most steps a benchmark may ask for (a typo in `--time` should not run
+/// for a day).
+const MAX_BENCH_STEPS: f64 = 1e8;
+
 /// First root of `1 + cos(x) cosh(x) = 0`: `beta_1 L` of a cantilever.
 pub const BETA1_L: f64 = 1.875_104_068_711_961;
 
@@ -194,11 +198,11 @@ pub struct CantileverResult {
 
 /// Builds the cantilever rod system of a configuration.
 pub fn build_cantilever(cfg: &CantileverConfig) -> Result<(RodSystem, RingId), RodError> {
-    if cfg.elements < 2 {
+    if !(2..=100_000).contains(&cfg.elements) {
         return Err(RodError::InvalidParameter {
             field: "elements",
             value: cfg.elements as f64,
-            expected: "at least 2",
+            expected: "2 to 100000",
         });
     }
     for (field, v) in [
@@ -208,6 +212,13 @@ pub fn build_cantilever(cfg: &CantileverConfig) -> Result<(RodSystem, RingId), R
         ("radius", cfg.radius),
     ] {
         crate::rod::material::positive(field, v)?;
+    }
+    if cfg.sim_time / cfg.dt > MAX_BENCH_STEPS {
+        return Err(RodError::InvalidParameter {
+            field: "sim_time",
+            value: cfg.sim_time,
+            expected: "at most 1e8 steps of dt",
+        });
     }
     let gravity = match cfg.mode {
         CantileverMode::Sag => DVec3::new(0.0, 0.0, -cfg.gravity),

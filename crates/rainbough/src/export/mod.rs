@@ -11,19 +11,19 @@ use crate::world::World;
 
 /// Errors of writing outputs.
 #[derive(Debug, thiserror::Error)]
-#[error("cannot write {path}: {source}")]
+#[error("cannot write {path}: {reason}")]
 pub struct ExportError {
     /// File.
     pub path: String,
     /// Cause.
-    pub source: std::io::Error,
+    pub reason: std::io::Error,
 }
 
 /// Writes `bytes` to `path` through a temporary file in the same folder.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ExportError> {
-    let err = |source| ExportError {
+    let err = |reason| ExportError {
         path: path.display().to_string(),
-        source,
+        reason,
     };
     if let Some(dir) = path.parent()
         && !dir.as_os_str().is_empty()

@@ -18,12 +18,12 @@ pub use obj::{LoadedMesh, MeshPart, load_obj};
 #[derive(Debug, thiserror::Error)]
 pub enum MeshError {
     /// The file could not be read.
-    #[error("cannot read mesh {path}: {source}")]
+    #[error("cannot read mesh {path}: {reason}")]
     Io {
         /// File.
         path: String,
         /// Cause.
-        source: std::io::Error,
+        reason: std::io::Error,
     },
     /// The OBJ parser refused the file.
     #[error("cannot parse mesh {path}: {message}")]
@@ -58,7 +58,7 @@ pub enum MeshError {
         count: usize,
     },
     /// Nothing to build a branch from.
-    #[error("mesh {path} has no {what} faces{hint}")]
+    #[error("mesh {path} has no {what}faces{hint}")]
     NoFaces {
         /// File.
         path: String,

@@ -41,17 +41,24 @@ pub struct LoadedMesh {
 fn prescan(path: &str, text: &str) -> Result<(usize, usize), MeshError> {
     let mut vertices = 0usize;
     let mut faces = 0usize;
+    let parse_error = |line: usize, message: String| MeshError::Parse {
+        path: path.to_string(),
+        message: format!("line {line}: {message}"),
+    };
     for (n, raw) in text.lines().enumerate() {
         let line = raw.trim_start();
         let mut words = line.split_whitespace();
         match words.next() {
             Some("v") => {
                 vertices += 1;
-                let coords: Vec<f64> = words
-                    .take(3)
-                    .filter_map(|w| w.parse::<f64>().ok())
-                    .collect();
-                if coords.len() < 3 || coords.iter().any(|c| !c.is_finite()) {
+                let parsed: Vec<Result<f64, _>> = words.take(3).map(str::parse::<f64>).collect();
+                if parsed.len() < 3 || parsed.iter().any(Result::is_err) {
+                    return Err(parse_error(
+                        n + 1,
+                        format!("vertex {vertices} needs three numbers: {raw:?}"),
+                    ));
+                }
+                if parsed.iter().flatten().any(|c| !c.is_finite()) {
                     return Err(MeshError::NonFinite {
                         path: path.to_string(),
                         line: n + 1,
@@ -61,13 +68,23 @@ fn prescan(path: &str, text: &str) -> Result<(usize, usize), MeshError> {
             }
             Some("f") => {
                 faces += 1;
-                for w in words {
+                let corners: Vec<&str> = words.collect();
+                if corners.len() < 3 {
+                    return Err(parse_error(
+                        n + 1,
+                        format!(
+                            "a face needs at least 3 vertices, this one has {}",
+                            corners.len()
+                        ),
+                    ));
+                }
+                for w in corners {
                     let first = w.split('/').next().unwrap_or("");
                     let Ok(i) = first.parse::<i64>() else {
-                        return Err(MeshError::Parse {
-                            path: path.to_string(),
-                            message: format!("line {}: face vertex {w:?} is not an index", n + 1),
-                        });
+                        return Err(parse_error(
+                            n + 1,
+                            format!("face vertex {w:?} is not an index"),
+                        ));
                     };
                     let resolved = if i < 0 { vertices as i64 + i + 1 } else { i };
                     if resolved < 1 || resolved > vertices as i64 {
@@ -91,9 +108,9 @@ fn prescan(path: &str, text: &str) -> Result<(usize, usize), MeshError> {
 pub fn load_obj(path: impl AsRef<Path>, import: &MeshImport) -> Result<LoadedMesh, MeshError> {
     let path = path.as_ref();
     let shown = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|source| MeshError::Io {
+    let text = std::fs::read_to_string(path).map_err(|reason| MeshError::Io {
         path: shown.clone(),
-        source,
+        reason,
     })?;
     let (file_vertices, file_faces) = prescan(&shown, &text)?;
     if file_faces == 0 {
@@ -175,7 +192,7 @@ pub fn load_obj(path: impl AsRef<Path>, import: &MeshImport) -> Result<LoadedMes
         let names: Vec<String> = parts.iter().map(|p| p.name.clone()).collect();
         return Err(MeshError::NoFaces {
             path: shown,
-            what: "bark",
+            what: "bark ",
             hint: format!(
                 ": every part was taken as foliage ({}); change `foliage_names` in the scene's [branch.mesh]",
                 names.join(", ")

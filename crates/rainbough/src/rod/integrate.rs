@@ -409,7 +409,7 @@ impl RodSystem {
                     reason: format!(
                         "{} would need {needed:.0} substeps of {limit:.3e} s for a step of {dt:.3e} s \
                          (limit {}); this rod system is too stiff or too damped for an explicit \
-                         integrator: use backward-euler or the mass damping model",
+                         integrator: use backward-euler, or mass damping (model.damping = \"mass\" in a scene)",
                         integrator.name(),
                         self.params.max_substeps
                     ),
@@ -438,6 +438,20 @@ impl RodSystem {
         Ok(stats)
     }
 
+    /// What to try when a run blows up under the current integrator.
+    fn remedy(&self) -> &'static str {
+        match self.params.integrator {
+            Integrator::ExplicitEuler => {
+                "explicit-euler amplifies undamped oscillations at any step: use symplectic-euler or backward-euler"
+            }
+            Integrator::SymplecticEuler => "use backward-euler, or a smaller step",
+            Integrator::BackwardEuler => {
+                "backward-euler is stable at any step, so the loads drove it there: check forces, impulses and \
+                 materials, or take smaller steps"
+            }
+        }
+    }
+
     fn check_sane(&self, strain: f64) -> Result<(), RodError> {
         let sum: f64 = self.velocities.iter().map(|v| v.x + v.y + v.z).sum::<f64>()
             + self.positions.iter().map(|p| p.x + p.y + p.z).sum::<f64>();
@@ -445,8 +459,9 @@ impl RodSystem {
             return Err(RodError::Unstable {
                 time: self.time,
                 reason: format!(
-                    "a position or velocity is not finite ({}); use backward-euler or a smaller step",
-                    self.params.integrator.name()
+                    "a position or velocity is not finite under {}; {}",
+                    self.params.integrator.name(),
+                    self.remedy()
                 ),
             });
         }
@@ -454,11 +469,11 @@ impl RodSystem {
             return Err(RodError::Unstable {
                 time: self.time,
                 reason: format!(
-                    "a spring reached a strain of {:.0} % (limit {:.0} %) under {}; use backward-euler or a \
-                     smaller step",
+                    "a spring reached a strain of {:.0} % (limit {:.0} %) under {}; {}",
                     strain * 100.0,
                     self.params.max_strain * 100.0,
-                    self.params.integrator.name()
+                    self.params.integrator.name(),
+                    self.remedy()
                 ),
             });
         }

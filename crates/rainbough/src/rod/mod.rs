@@ -161,7 +161,9 @@ pub struct RodParams {
     /// for probing the limit, or for reproducing a fixed step (default: on).
     pub auto_substep: bool,
     /// Most substeps an explicit integrator may take for one step before the
-    /// step is refused as too stiff for it (default: 1_000_000).
+    /// step is refused as too stiff for it: refusing fast beats running for
+    /// hours, as Kelvin-Voigt damping under an explicit integrator would
+    /// (default: 10_000).
     pub max_substeps: u32,
     /// A spring stretched or compressed by more than this strain means the
     /// simulation blew up: wood breaks near 0.01 (default: 0.5).
@@ -176,7 +178,7 @@ impl Default for RodParams {
             back_spring_ratio: 0.0,
             explicit_safety: 0.9,
             auto_substep: true,
-            max_substeps: 1_000_000,
+            max_substeps: 10_000,
             max_strain: 0.5,
         }
     }
@@ -413,6 +415,12 @@ impl RodSystem {
     #[must_use]
     pub fn springs(&self) -> &SpringSet {
         &self.springs
+    }
+
+    /// Brings the derived damping and back-spring constants up to date
+    /// (done before every step; call it to read them before stepping).
+    pub fn update_derived(&mut self) {
+        self.ensure_damping();
     }
 
     /// Number of back springs (nodes with a back spring).

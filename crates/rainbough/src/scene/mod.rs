@@ -29,12 +29,12 @@ pub const MAX_MEMORY_BYTES: u64 = 16 << 30;
 #[derive(Debug, thiserror::Error)]
 pub enum SceneError {
     /// The file could not be read.
-    #[error("cannot read scene {path}: {source}")]
+    #[error("cannot read scene {path}: {reason}")]
     Io {
         /// File.
         path: String,
         /// Cause.
-        source: std::io::Error,
+        reason: std::io::Error,
     },
     /// The TOML is malformed, a field is unknown or has the wrong type.
     #[error("{path}:{line}:{column}: {message}")]
@@ -301,7 +301,8 @@ fn white() -> [f64; 3] {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct OutputSection {
-    /// Output folder, relative to the working directory (default: "out").
+    /// Output folder, relative to the scene file's folder (default: "out";
+    /// `run --out DIR` overrides it, relative to the working directory).
     pub dir: PathBuf,
     /// Write the deformed meshes as OBJ every this many frames; 0 never
     /// (default: 1).
@@ -402,6 +403,11 @@ fn edit_distance(a: &str, b: &str) -> usize {
 
 /// Adds "did you mean" to serde's unknown-field messages.
 fn suggest(message: &str) -> String {
+    if message.contains("wanted exactly 1 element") {
+        return format!(
+            "{message} (a branch has one source: give either [branch.source.procedural] or [branch.source.mesh])"
+        );
+    }
     // serde: "unknown field `x`, expected one of `a`, `b`" or "expected `a` or `b`".
     let Some(rest) = message.strip_prefix("unknown field `") else {
         return message.to_string();
@@ -427,9 +433,9 @@ impl Scene {
     /// Reads and parses a scene file; relative paths in it resolve from its
     /// folder.
     pub fn load(path: &Path) -> Result<Self, SceneError> {
-        let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io {
+        let text = std::fs::read_to_string(path).map_err(|reason| SceneError::Io {
             path: path.display().to_string(),
-            source,
+            reason,
         })?;
         let mut scene = Self::from_toml(&text, &path.display().to_string())?;
         scene.base_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
@@ -692,8 +698,8 @@ impl Scene {
             {
                 return Err(bad(
                     &format!("lights[{i}]"),
-                    format!("{l:?}"),
-                    "a finite position and a colour >= 0",
+                    format!("position {:?}, colour {:?}", l.position, l.colour),
+                    "a finite position and a colour of finite numbers >= 0",
                 ));
             }
         }

@@ -239,6 +239,13 @@ pub fn extract(
             expected: "a finite length > 0 m",
         });
     }
+    if params.iterations == 0 {
+        return Err(SkeletonError::InvalidParameter {
+            field: "iterations",
+            value: 0.0,
+            expected: "at least 1",
+        });
+    }
     if points.len() < MIN_SKELETON_VERTICES {
         return Err(SkeletonError::Unusable(format!(
             "the mesh has {} distinct vertices, at least {MIN_SKELETON_VERTICES} are needed",
