@@ -284,3 +284,45 @@ fn bad_leaf_textures() {
     let o = rainbough(&["validate", "c.toml"], &d);
     assert!(o.status.success(), "{}", stderr(&o));
 }
+
+#[test]
+fn an_output_path_that_is_a_file_is_refused_before_running() {
+    let d = temp_dir("outfile");
+    std::fs::write(d.join("afile"), "x").unwrap();
+    refused(
+        &rainbough(&["run", "--builtin", "single-leaf", "--out", "afile"], &d),
+        &["afile", "is a file"],
+    );
+    std::fs::create_dir_all(d.join("adir")).unwrap();
+    refused(&rainbough(&["init", "adir"], &d), &["adir", "folder"]);
+}
+
+#[test]
+fn an_explicit_integrator_with_dashpots_is_refused_at_once() {
+    // Kelvin-Voigt dashpots under symplectic Euler need nanosecond steps:
+    // the run must stop at its first step and say what to do, not run for
+    // hours.
+    let d = temp_dir("explicit");
+    std::fs::write(
+        d.join("s.toml"),
+        "[model]\nintegrator = \"symplectic-euler\"\n",
+    )
+    .unwrap();
+    let start = std::time::Instant::now();
+    let o = rainbough(&["run", "s.toml", "--duration", "0.5", "--out", "o"], &d);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("model.damping = \"mass\""),
+        "{}",
+        stderr(&o)
+    );
+    assert!(start.elapsed().as_secs() < 30, "took {:?}", start.elapsed());
+    // With mass damping it runs.
+    std::fs::write(
+        d.join("m.toml"),
+        "[model]\nintegrator = \"symplectic-euler\"\ndamping = \"mass\"\n",
+    )
+    .unwrap();
+    let o = rainbough(&["run", "m.toml", "--duration", "0.1", "--out", "o2"], &d);
+    assert!(o.status.success(), "{}", stderr(&o));
+}
