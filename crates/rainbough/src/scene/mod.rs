@@ -403,6 +403,12 @@ fn edit_distance(a: &str, b: &str) -> usize {
 
 /// Adds "did you mean" to serde's unknown-field messages.
 fn suggest(message: &str) -> String {
+    // Serde speaks Rust; users read numbers.
+    let message = &message
+        .replace("expected usize", "expected a whole number >= 0")
+        .replace("expected u64", "expected a whole number >= 0")
+        .replace("expected u32", "expected a whole number >= 0")
+        .replace("expected f64", "expected a number");
     if message.contains("wanted exactly 1 element") {
         return format!(
             "{message} (a branch has one source: give either [branch.source.procedural] or [branch.source.mesh])"
@@ -764,6 +770,14 @@ mod tests {
         let msg = err.to_string();
         assert!(msg.starts_with("s.toml:3:1:"), "{msg}");
         assert!(msg.contains("did you mean `duration`"), "{msg}");
+    }
+
+    #[test]
+    fn type_errors_speak_plainly() {
+        let msg = Scene::from_toml("[[leaves]]\ncount = -1\n", "s.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(msg.contains("a whole number >= 0"), "{msg}");
     }
 
     #[test]
