@@ -235,3 +235,53 @@ fn raw_spring_constants_override_the_calibration() {
     let msg = sys.add_rod(bad).unwrap_err().to_string();
     assert!(msg.contains("springs.shear"), "{msg}");
 }
+
+#[test]
+fn a_carried_mass_lowers_the_reference_frequency_as_rayleigh_says() {
+    // Rayleigh, cantilever with a tip mass M: omega^2 = 3 EI / (L^3 (33/140 m + M)).
+    let (l, r) = (0.05, 1e-3);
+    let m_mat = material();
+    let mut sys = RodSystem::new(RodParams::default()).unwrap();
+    let rod = sys
+        .add_rod(RodSpec::straight(
+            DVec3::ZERO,
+            DVec3::X * l,
+            6,
+            r,
+            m_mat.clone(),
+        ))
+        .unwrap();
+    let own = m_mat.density * PI * r * r * l;
+    let tip = *sys.rod(rod).unwrap().rings.last().unwrap();
+    let at = sys.ring_frame(tip).unwrap().origin + DVec3::X * 0.01;
+    let carried = 10.0 * own;
+    let points = [
+        (at, carried / 2.0),
+        (at + DVec3::new(-0.005, 0.004, 0.0), carried / 4.0),
+        (at + DVec3::new(-0.005, -0.004, 0.0), carried / 4.0),
+    ];
+    sys.add_rigid_attachment(tip, rod, &points, 1e4).unwrap();
+    sys.update_derived();
+    let ei = m_mat.youngs_modulus * PI * r.powi(4) / 4.0;
+    // The rod's own mass as lumped: the clamped half-ring at the root does
+    // not move, so count only the free nodes' wood.
+    let expected = (3.0 * ei / (l.powi(3) * (33.0 / 140.0 * own + carried))).sqrt();
+    let got = sys.rod(rod).unwrap().reference_omega;
+    assert!(
+        (got / expected - 1.0).abs() < 0.05,
+        "reference {got} rad/s vs Rayleigh {expected} rad/s"
+    );
+    // Nothing may be added once the system has stepped.
+    sys.step(1e-3).unwrap();
+    let err = sys
+        .add_rod(RodSpec::straight(
+            DVec3::Y,
+            DVec3::Y + DVec3::X * l,
+            4,
+            r,
+            m_mat,
+        ))
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("before the first step"), "{err}");
+}

@@ -4,7 +4,7 @@
 //!
 //! Physics: a damped elastic structure under gravity has a static
 //! equilibrium and comes to rest there. "At rest" here: every node slower
-//! than 1e-6 m/s (a hundredth of `rainbough::run::REST_SPEED`, which
+//! than 1e-7 m/s (a thousandth of `rainbough::run::REST_SPEED`, which
 //! summaries report), and no node moving more than 1e-6 m in the
 //! following second.
 //! Geometry: the axis of a straight tube is its centre line; a Y has one
@@ -34,7 +34,7 @@ const MESHES: [&str; 5] = [
 ];
 
 /// Speed below which the tests call a node at rest, m/s.
-const SETTLED: f64 = 1e-6;
+const SETTLED: f64 = 1e-7;
 
 /// Steps the world until every node is slower than SETTLED, at most
 /// `max_time` seconds; returns when it got there, then checks no drift in

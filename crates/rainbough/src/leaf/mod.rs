@@ -38,6 +38,10 @@ pub const MAX_RESOLUTION: usize = 4096;
 /// Smallest leaf texture resolution.
 pub const MIN_RESOLUTION: usize = 8;
 
+/// Least spread of a blade's mass along and across its vein, as a share of
+/// its length and width (see `blade_mass`).
+const MIN_SPREAD: f64 = 0.05;
+
 /// The joint between a leaf and its petiole is this many times stiffer than
 /// the petiole's stiffest spring, so the leaf moves as a rigid plate.
 const JOINT_STIFFNESS_FACTOR: f64 = 10.0;
@@ -288,14 +292,20 @@ fn blade_mass(params: &LeafParams, textures: &LeafTextures) -> BladeMass {
         }
     }
     let cx = sx / area.max(f64::MIN_POSITIVE);
+    // A sliver of an outline (one texel wide or long) would put the three
+    // leaf nodes on a line or on each other; a twentieth of the blade's
+    // length and width keeps them a triangle.
     BladeMass {
         area,
         mass: area * params.areal_density,
         centre_x: cx,
         sigma_x: (sxx / area.max(f64::MIN_POSITIVE) - cx * cx)
             .max(0.0)
-            .sqrt(),
-        sigma_y: (syy / area.max(f64::MIN_POSITIVE)).sqrt(),
+            .sqrt()
+            .max(MIN_SPREAD * l),
+        sigma_y: (syy / area.max(f64::MIN_POSITIVE))
+            .sqrt()
+            .max(MIN_SPREAD * w),
     }
 }
 

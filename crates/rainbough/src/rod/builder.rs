@@ -190,6 +190,7 @@ fn any_normal(t: DVec3) -> DVec3 {
 impl RodSystem {
     /// Builds a rod into the system and returns its handle.
     pub fn add_rod(&mut self, spec: RodSpec) -> Result<RodId, RodError> {
+        self.check_unstepped()?;
         spec.validate()?;
         let rod_id = RodId(self.rods.len() as u32);
         let n = spec.skeleton.len();
@@ -296,6 +297,7 @@ impl RodSystem {
                 self.back_damping.push(0.0);
                 self.mass_damping.push(0.0);
                 self.node_rod.push(rod_id);
+                self.carried_mass.push(0.0);
             }
             let ring = RingId(self.ring_nodes.len() as u32);
             self.ring_nodes.push(ids);
@@ -429,9 +431,22 @@ impl RodSystem {
         points: &[(DVec3, f64)],
         stiffness: f64,
     ) -> Result<Vec<NodeId>, RodError> {
+        self.check_unstepped()?;
         let ring_nodes = self.ring_nodes(ring)?;
         self.rod(rod)?;
         material::positive("attachment stiffness", stiffness)?;
+        // Every link needs a length: coinciding points make no structure.
+        let ring_points = ring_nodes.map(|n| self.positions[n.0 as usize]);
+        for (i, &(p, _)) in points.iter().enumerate() {
+            let others = points[..i].iter().map(|q| q.0).chain(ring_points);
+            if others.into_iter().any(|q| q.distance(p) < 1e-9) {
+                return Err(RodError::InvalidParameter {
+                    field: "attachment point",
+                    value: i as f64,
+                    expected: "points apart from each other and from the ring's nodes",
+                });
+            }
+        }
         let mut ids = Vec::with_capacity(points.len());
         for &(p, m) in points {
             if !p.is_finite() {
@@ -454,6 +469,8 @@ impl RodSystem {
             self.back_damping.push(0.0);
             self.mass_damping.push(0.0);
             self.node_rod.push(rod);
+            // An attachment is carried by its rod, not part of its wood.
+            self.carried_mass.push(m);
             ids.push(id);
         }
         for (i, &a) in ids.iter().enumerate() {
@@ -488,13 +505,16 @@ impl RodSystem {
     fn update_reference_frequencies(&mut self) {
         let n = self.rods.len();
         let mut own = vec![0.0f64; n];
+        let mut extra = vec![0.0f64; n];
         for i in 0..self.positions.len() {
             if self.inv_masses[i] != 0.0 {
-                own[self.node_rod[i].0 as usize] += self.masses[i];
+                let r = self.node_rod[i].0 as usize;
+                own[r] += self.masses[i] - self.carried_mass[i];
+                extra[r] += self.carried_mass[i];
             }
         }
         // Children are added after their parents: sum subtrees backwards.
-        let mut subtree = own.clone();
+        let mut subtree: Vec<f64> = own.iter().zip(&extra).map(|(a, b)| a + b).collect();
         for r in (0..n).rev() {
             if let RodRoot::Ring(ring) = self.rods[r].root {
                 let parent = self.ring_rod[ring.0 as usize].0 as usize;

@@ -424,6 +424,19 @@ impl RodSystem {
             substep_dt: h,
             max_strain: 0.0,
         };
+        let result = self.substeps(integrator, substeps, h, &mut stats);
+        // Forces are for this step only, whether it succeeded or not.
+        self.external.iter_mut().for_each(|f| *f = DVec3::ZERO);
+        result.map(|()| stats)
+    }
+
+    fn substeps(
+        &mut self,
+        integrator: Integrator,
+        substeps: u32,
+        h: f64,
+        stats: &mut StepStats,
+    ) -> Result<(), RodError> {
         for _ in 0..substeps {
             let strain = match integrator {
                 Integrator::ExplicitEuler => self.explicit_substep(h, false),
@@ -434,8 +447,7 @@ impl RodSystem {
             self.time += h;
             self.check_sane(strain)?;
         }
-        self.external.iter_mut().for_each(|f| *f = DVec3::ZERO);
-        Ok(stats)
+        Ok(())
     }
 
     /// What to try when a run blows up under the current integrator.

@@ -300,6 +300,9 @@ pub struct RodSystem {
     back_damping: Vec<f64>,
     mass_damping: Vec<f64>,
     node_rod: Vec<RodId>,
+    /// Mass a node carries beyond its rod's own wood (leaves, added
+    /// masses), kg: counted as carried for reference frequencies.
+    carried_mass: Vec<f64>,
     damping_dirty: bool,
     // Rings.
     ring_nodes: Vec<[NodeId; 3]>,
@@ -333,6 +336,7 @@ impl RodSystem {
             back_damping: Vec::new(),
             mass_damping: Vec::new(),
             node_rod: Vec::new(),
+            carried_mass: Vec::new(),
             damping_dirty: false,
             ring_nodes: Vec::new(),
             ring_rest_frames: Vec::new(),
@@ -485,11 +489,25 @@ impl RodSystem {
         material::positive("added mass", mass)?;
         let i = self.check_node(node)?;
         self.masses[i] += mass;
+        self.carried_mass[i] += mass;
         if self.inv_masses[i] != 0.0 {
             self.inv_masses[i] = 1.0 / self.masses[i];
         }
         self.damping_dirty = true;
         self.cache = integrate::Cache::default();
+        Ok(())
+    }
+
+    /// Structure can only grow before the first step: rest poses are taken
+    /// from the positions as built.
+    fn check_unstepped(&self) -> Result<(), RodError> {
+        if self.time > 0.0 {
+            return Err(RodError::InvalidParameter {
+                field: "time",
+                value: self.time,
+                expected: "rods and attachments to be added before the first step",
+            });
+        }
         Ok(())
     }
 
@@ -508,6 +526,9 @@ impl RodSystem {
     /// Adds a force to the next step, spread over nodes with weights that
     /// sum to one (barycentric or bilinear weights of a point). N.
     pub fn apply_force(&mut self, weights: &[(NodeId, f64)], force: DVec3) -> Result<(), RodError> {
+        for &(n, _) in weights {
+            self.check_node(n)?;
+        }
         for &(n, w) in weights {
             let i = self.check_node(n)?;
             self.external[i] += w * force;
@@ -667,6 +688,8 @@ impl RodSystem {
                 self.velocities[i] = velocities[i];
             }
         }
+        // The stability bound depends on the springs' directions.
+        self.cache = integrate::Cache::default();
         Ok(())
     }
 

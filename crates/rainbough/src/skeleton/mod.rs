@@ -668,18 +668,47 @@ fn order(points: &[DVec3], clusters: &Clusters) -> Result<Skeleton, SkeletonErro
 /// degrees (a K-means artefact at tips and forks), keeping fork points.
 fn straighten_turns(rods: &mut [SkeletonRod]) {
     let forks: Vec<(usize, usize)> = rods.iter().filter_map(|r| r.parent).collect();
+    // Per rod, the new index of every original point (removed points map
+    // to the point before them), so children keep hanging where they did.
+    let mut maps: Vec<Vec<usize>> = Vec::with_capacity(rods.len());
     for (ri, rod) in rods.iter_mut().enumerate() {
-        let mut k = 1;
-        while k + 1 < rod.points.len() {
-            let d0 = (rod.points[k] - rod.points[k - 1]).normalize();
+        let original = rod.points.len();
+        let mut keep = vec![true; original];
+        let mut last_kept = 0usize;
+        for k in 1..original.saturating_sub(1) {
+            let d0 = (rod.points[k] - rod.points[last_kept]).normalize();
             let d1 = (rod.points[k + 1] - rod.points[k]).normalize();
             let is_fork = forks.contains(&(ri, k));
-            if d0.dot(d1) < (100f64).to_radians().cos() && !is_fork && rod.points.len() > 2 {
-                rod.points.remove(k);
-                rod.radii.remove(k);
+            let remaining = keep.iter().filter(|&&x| x).count();
+            if d0.dot(d1) < (100f64).to_radians().cos() && !is_fork && remaining > 2 {
+                keep[k] = false;
             } else {
-                k += 1;
+                last_kept = k;
             }
+        }
+        let mut map = Vec::with_capacity(original);
+        let mut next = 0usize;
+        for &kept in &keep {
+            map.push(if kept { next } else { next.saturating_sub(1) });
+            if kept {
+                next += 1;
+            }
+        }
+        let mut i = 0;
+        rod.points.retain(|_| {
+            i += 1;
+            keep[i - 1]
+        });
+        let mut i = 0;
+        rod.radii.retain(|_| {
+            i += 1;
+            keep[i - 1]
+        });
+        maps.push(map);
+    }
+    for rod in rods.iter_mut() {
+        if let Some((p, at)) = rod.parent {
+            rod.parent = Some((p, maps[p][at]));
         }
     }
 }
@@ -721,6 +750,36 @@ mod tests {
         let r = &s.rods[0];
         let mean_r = r.radii.iter().sum::<f64>() / r.radii.len() as f64;
         assert!((mean_r / 0.05 - 1.0).abs() < 0.05, "{mean_r}");
+    }
+
+    #[test]
+    fn straightening_keeps_children_on_their_fork() {
+        // A parent whose point 2 turns back, with a child on point 4.
+        let mut rods = vec![
+            SkeletonRod {
+                points: vec![
+                    DVec3::ZERO,
+                    DVec3::Z,
+                    DVec3::new(0.05, 0.0, 0.2),
+                    DVec3::new(0.1, 0.0, 2.0),
+                    DVec3::new(0.1, 0.0, 3.0),
+                ],
+                radii: vec![0.1; 5],
+                parent: None,
+            },
+            SkeletonRod {
+                points: vec![DVec3::new(0.1, 0.0, 3.0), DVec3::new(1.0, 0.0, 3.5)],
+                radii: vec![0.05; 2],
+                parent: Some((0, 4)),
+            },
+        ];
+        straighten_turns(&mut rods);
+        assert_eq!(rods[0].points.len(), 4, "the turning point goes");
+        let (p, at) = rods[1].parent.unwrap();
+        assert_eq!(
+            rods[p].points[at], rods[1].points[0],
+            "the child still hangs at its fork"
+        );
     }
 
     #[test]
