@@ -266,12 +266,6 @@ impl LeafTemplate {
             mass,
         })
     }
-
-    /// Maps texture coordinates `(u, v)` to the flat leaf plane (m).
-    #[must_use]
-    pub fn uv_to_plane(&self, u: f64, v: f64) -> (f64, f64) {
-        (u * self.params.length, (v - 0.5) * self.params.width)
-    }
 }
 
 fn blade_mass(params: &LeafParams, textures: &LeafTextures) -> BladeMass {
@@ -463,11 +457,10 @@ impl Leaf {
     #[must_use]
     pub fn frame(&self, system: &RodSystem) -> Frame {
         let now = Frame::from_ring(self.nodes.map(|n| system.positions()[n.0 as usize]));
-        let rotation = now.rotation * self.node_rest_frame.rotation.inverse();
-        let origin = now.origin + rotation * (self.rest_frame.origin - self.node_rest_frame.origin);
+        let motion = Frame::motion(&self.node_rest_frame, &now);
         Frame {
-            origin,
-            rotation: rotation * self.rest_frame.rotation,
+            origin: motion.transform_point(self.rest_frame.origin),
+            rotation: motion.rotation * self.rest_frame.rotation,
         }
     }
 

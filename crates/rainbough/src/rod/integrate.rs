@@ -493,7 +493,7 @@ impl RodSystem {
     }
 
     /// All forces at the current state into `f`; returns the largest strain.
-    fn total_forces(&self, f: &mut Vec<DVec3>) -> f64 {
+    fn total_forces(&mut self, f: &mut Vec<DVec3>) -> f64 {
         f.clear();
         f.extend((0..self.positions.len()).map(|i| {
             self.external[i]
@@ -503,7 +503,8 @@ impl RodSystem {
             .springs
             .accumulate_forces(&self.positions, &self.velocities, f);
         if self.params.back_spring_ratio > 0.0 {
-            let frames = self.anchor_frames();
+            let mut frames = std::mem::take(&mut self.scratch_frames);
+            self.anchor_frames_into(&mut frames);
             for (i, fi) in f.iter_mut().enumerate() {
                 if let Some(a) = self.anchors[i] {
                     let frame = frames[a.rod.0 as usize];
@@ -512,6 +513,7 @@ impl RodSystem {
                         + self.back_damping[i] * self.velocities[i];
                 }
             }
+            self.scratch_frames = frames;
         }
         strain
     }

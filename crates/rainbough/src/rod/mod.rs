@@ -114,6 +114,18 @@ impl Frame {
         self.rotation.inverse() * (p - self.origin)
     }
 
+    /// The rigid motion that takes a body from frame `rest` to frame `now`,
+    /// as a map of world points: `now * rest^-1`. Skinning, back-spring
+    /// anchors and leaves all carry rest positions this way.
+    #[must_use]
+    pub fn motion(rest: &Self, now: &Self) -> Self {
+        let rotation = now.rotation * rest.rotation.inverse();
+        Self {
+            origin: now.origin - rotation * rest.origin,
+            rotation,
+        }
+    }
+
     /// The frame of a triangle of ring nodes: origin at the centroid, z
     /// along the normal of `(p1 - p0) x (p2 - p0)`, x toward `p0`.
     #[must_use]
@@ -314,6 +326,7 @@ pub struct RodSystem {
     spring_rod: Vec<RodId>,
     // Scratch of the pipeline.
     scratch_forces: Vec<DVec3>,
+    scratch_frames: Vec<Frame>,
     // Derived data, rebuilt when the structure or the masses change.
     cache: integrate::Cache,
 }
@@ -345,6 +358,7 @@ impl RodSystem {
             springs: SpringSet::default(),
             spring_rod: Vec::new(),
             scratch_forces: Vec::new(),
+            scratch_frames: Vec::new(),
             cache: integrate::Cache::default(),
         })
     }
@@ -479,9 +493,8 @@ impl RodSystem {
     /// Moves a point given in the rest pose with a ring, rigidly: rest
     /// frame to current frame (linear blend skinning uses this per ring).
     pub fn carry_with_ring(&self, ring: RingId, rest_point: DVec3) -> Result<DVec3, RodError> {
-        let rest = self.ring_rest_frame(ring)?;
-        let now = self.ring_frame(ring)?;
-        Ok(now.transform_point(rest.inverse_transform_point(rest_point)))
+        let motion = Frame::motion(&self.ring_rest_frame(ring)?, &self.ring_frame(ring)?);
+        Ok(motion.transform_point(rest_point))
     }
 
     /// Adds mass (a leaf, a hanging drop) to a node, kg.
@@ -646,7 +659,8 @@ impl RodSystem {
                     .dot(self.positions[i] - self.rest_positions[i]);
         }
         e.elastic = self.springs.elastic_energy(&self.positions);
-        let frames = self.anchor_frames();
+        let mut frames = Vec::new();
+        self.anchor_frames_into(&mut frames);
         for i in 0..self.positions.len() {
             if let Some(a) = self.anchors[i] {
                 let rest = frames[a.rod.0 as usize].transform_point(a.local);
@@ -655,15 +669,6 @@ impl RodSystem {
             }
         }
         e
-    }
-
-    /// Total mass of the free nodes, kg.
-    #[must_use]
-    pub fn free_mass(&self) -> f64 {
-        (0..self.masses.len())
-            .filter(|&i| self.inv_masses[i] != 0.0)
-            .map(|i| self.masses[i])
-            .sum()
     }
 
     /// Sets node positions and velocities (initial conditions).
@@ -693,25 +698,20 @@ impl RodSystem {
         Ok(())
     }
 
-    /// The current frame carrying each rod's rest pose.
-    fn anchor_frames(&self) -> Vec<Frame> {
-        self.rods
-            .iter()
-            .map(|r| match r.root {
-                RodRoot::Clamped => Frame::IDENTITY,
-                RodRoot::Ring(ring) => {
-                    let rest = self.ring_rest_frames[ring.0 as usize];
-                    let now = Frame::from_ring(
-                        self.ring_nodes[ring.0 as usize].map(|i| self.positions[i.0 as usize]),
-                    );
-                    // The rigid motion of the parent ring since the rest
-                    // pose; anchors store rest positions in world space.
-                    Frame {
-                        origin: now.origin - (now.rotation * rest.rotation.inverse()) * rest.origin,
-                        rotation: now.rotation * rest.rotation.inverse(),
-                    }
-                }
-            })
-            .collect()
+    /// The rigid motion of each rod's root since the rest pose, which
+    /// carries its back-spring anchors, into `out` (reused: this runs on
+    /// every force evaluation with back springs on).
+    fn anchor_frames_into(&self, out: &mut Vec<Frame>) {
+        out.clear();
+        out.extend(self.rods.iter().map(|r| match r.root {
+            RodRoot::Clamped => Frame::IDENTITY,
+            RodRoot::Ring(ring) => {
+                let rest = self.ring_rest_frames[ring.0 as usize];
+                let now = Frame::from_ring(
+                    self.ring_nodes[ring.0 as usize].map(|i| self.positions[i.0 as usize]),
+                );
+                Frame::motion(&rest, &now)
+            }
+        }));
     }
 }

@@ -635,23 +635,19 @@ impl Scene {
                 return Err(bad(field, v.to_string(), "3 to 64"));
             }
         }
+        // Skeleton parameters name their own field; prefix it with the table.
+        let skeleton_field = |table: &str, e: crate::skeleton::SkeletonError| match e {
+            crate::skeleton::SkeletonError::InvalidParameter {
+                field,
+                value,
+                expected,
+            } => bad(&format!("{table}.{field}"), value.to_string(), expected),
+            other => bad(table, String::new(), &other.to_string()),
+        };
         match &self.branch.source {
-            BranchSource::Procedural(p) => p.validate().map_err(|e| match e {
-                crate::skeleton::SkeletonError::InvalidParameter {
-                    field,
-                    value,
-                    expected,
-                } => bad(
-                    &format!("branch.source.procedural.{field}"),
-                    value.to_string(),
-                    expected,
-                ),
-                other => bad(
-                    "branch.source.procedural",
-                    String::new(),
-                    &other.to_string(),
-                ),
-            })?,
+            BranchSource::Procedural(p) => p
+                .validate()
+                .map_err(|e| skeleton_field("branch.source.procedural", e))?,
             BranchSource::Mesh(m) => {
                 let s = m.import.scale;
                 if !(s.is_finite() && s > 0.0) {
@@ -663,18 +659,10 @@ impl Scene {
                 }
             }
         }
-        self.branch.petioles.validate().map_err(|e| match e {
-            crate::skeleton::SkeletonError::InvalidParameter {
-                field,
-                value,
-                expected,
-            } => bad(
-                &format!("branch.petioles.{field}"),
-                value.to_string(),
-                expected,
-            ),
-            other => bad("branch.petioles", String::new(), &other.to_string()),
-        })?;
+        self.branch
+            .petioles
+            .validate()
+            .map_err(|e| skeleton_field("branch.petioles", e))?;
         let cam = &self.camera;
         if !(cam.fov_deg.is_finite() && cam.fov_deg > 1.0 && cam.fov_deg < 179.0) {
             return Err(bad(

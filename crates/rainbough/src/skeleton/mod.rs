@@ -138,16 +138,6 @@ impl Skeleton {
             .sum()
     }
 
-    /// Number of points (a child's first point, shared with its parent,
-    /// counted once).
-    #[must_use]
-    pub fn point_count(&self) -> usize {
-        self.rods
-            .iter()
-            .map(|r| r.points.len() - usize::from(r.parent.is_some()))
-            .sum()
-    }
-
     /// Subdivides every segment longer than `max_radii` times its mean
     /// radius by linear interpolation (points and radii), keeping a child's
     /// first segment at least as long as its parent is thick there so the

@@ -14,11 +14,7 @@ pub fn ring_motions(system: &RodSystem) -> Vec<Frame> {
             let ring = RingId(i as u32);
             let rest = system.ring_rest_frame(ring).expect("ring in range");
             let now = system.ring_frame(ring).expect("ring in range");
-            let rotation = now.rotation * rest.rotation.inverse();
-            Frame {
-                origin: now.origin - rotation * rest.origin,
-                rotation,
-            }
+            Frame::motion(&rest, &now)
         })
         .collect()
 }
