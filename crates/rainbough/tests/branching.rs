@@ -53,6 +53,10 @@ fn tapered_cantilever_sags_as_beam_theory_says() {
     }
     let sag = z0 - sys.ring_frame(tip).unwrap().origin.z;
     let err = sag / reference - 1.0;
+    eprintln!(
+        "tapered sag {sag:.6e} m vs {reference:.6e} m ({:+.3} %)",
+        err * 100.0
+    );
     assert!(
         err.abs() < 0.03,
         "tapered sag {sag:.6e} m vs {reference:.6e} m ({:.2} %)",
@@ -120,6 +124,7 @@ fn forked_rod_settles_without_drift() {
         .iter()
         .map(|v| v.length())
         .fold(0.0, f64::max);
+    eprintln!("forked system after 4 s: max speed {max_speed:.3e} m/s");
     assert!(
         max_speed < 1e-7,
         "still moving at {max_speed:e} m/s after 4 s"
@@ -134,6 +139,7 @@ fn forked_rod_settles_without_drift() {
         .zip(&settled)
         .map(|(a, b)| (*a - *b).length())
         .fold(0.0, f64::max);
+    eprintln!("forked system: drift {drift:.3e} m in the next second");
     assert!(drift < 1e-8, "drifted {drift:e} m in 1 s at rest");
     // It did sag: the petiole tip is lower than at rest.
     let tip = *sys.rod(rods[2]).unwrap().rings.last().unwrap();
@@ -154,6 +160,7 @@ fn forked_rod_rest_is_the_same_under_symplectic_euler() {
     let implicit = settle(Integrator::BackwardEuler, 5e-3, 600);
     let explicit = settle(Integrator::SymplecticEuler, 1e-2, 300);
     let gap = (implicit - explicit).length();
+    eprintln!("forked rest: symplectic and backward Euler {gap:.3e} m apart");
     assert!(gap < 1e-5, "the two integrators settle {gap:e} m apart");
 }
 

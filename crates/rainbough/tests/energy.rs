@@ -53,6 +53,11 @@ fn undamped_energy_stays_bounded_over_10_s_with_symplectic_euler() {
         }
         means.push(mean);
     }
+    eprintln!(
+        "symplectic energy: swing {:.3} %, drift {:.4} %",
+        worst * 100.0,
+        (means[9] - means[0]).abs() * 100.0
+    );
     assert!(worst < 0.05, "energy oscillates by {:.3} %", worst * 100.0);
     let drift = (means[9] - means[0]).abs();
     assert!(
@@ -80,6 +85,7 @@ fn damped_energy_decays_at_the_requested_ratio() {
     let measured = -(e1 / e0).ln() / (2.0 * omega * t);
     // Backward Euler adds numerical damping of about omega h / 2 = 0.0013.
     let numerical = omega * dt / 2.0;
+    eprintln!("damping: measured {measured:.4}, requested {zeta} + numerical {numerical:.4}");
     assert!(
         (measured - zeta - numerical).abs() < 0.1 * zeta,
         "measured damping ratio {measured:.4} vs {zeta} (+ {numerical:.4} numerical)"

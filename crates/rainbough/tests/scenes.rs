@@ -215,6 +215,10 @@ fn a_straight_tube_gives_its_axis_within_2_percent() {
                 worst = worst.max((d - axis * d.dot(axis)).length());
             }
         }
+        eprintln!(
+            "tube seed {seed}: worst point {:.3} % of the length off the axis",
+            100.0 * worst / length
+        );
         assert!(
             worst < 0.02 * length,
             "seed {seed}: a skeleton point is {worst} m off the axis"
@@ -299,6 +303,9 @@ fn the_skin_follows_the_rods() {
             .unwrap();
         worst = worst.max((rigid - bark[i]).length());
     }
+    eprintln!(
+        "skinning: worst vertex {worst:.3e} m from its rigid carry, branch moved {moved:.3e} m"
+    );
     assert!(
         worst < 2e-3,
         "a vertex is {worst} m from its rigidly carried position (branch moved {moved} m)"
@@ -312,6 +319,10 @@ fn leaves_ride_on_their_petiole_tips() {
     for leaf in &world.leaves {
         let tip = world.rods.ring_frame(leaf.ring).unwrap().origin;
         let base = leaf.frame(&world.rods).origin;
+        eprintln!(
+            "leaf base {:.3e} m from its petiole tip",
+            tip.distance(base)
+        );
         assert!(
             tip.distance(base) < 1e-4,
             "leaf base {} m from its petiole tip",
