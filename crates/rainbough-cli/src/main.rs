@@ -10,6 +10,7 @@ use std::process::ExitCode;
 use anyhow::Context;
 use clap::builder::{PossibleValuesParser, TypedValueParser};
 use clap::{Args, Parser, Subcommand, ValueEnum};
+use rainbough::bench::rain::{rain_scaling, terminal_velocity};
 use rainbough::bench::rod::{CantileverConfig, CantileverMode, CantileverResult, run_cantilever};
 use rainbough::mesh::{MeshImport, Unit, UpAxis};
 use rainbough::rod::{DampingModel, Integrator, RodError};
@@ -88,6 +89,10 @@ struct RunArgs {
     /// Seed, overriding the scene.
     #[arg(long)]
     seed: Option<u64>,
+    /// Worker threads for the collision queries [default: one per core].
+    /// Results do not depend on it.
+    #[arg(long)]
+    threads: Option<usize>,
     /// No progress bar.
     #[arg(long, short)]
     quiet: bool,
@@ -117,6 +122,47 @@ enum BenchCommand {
     /// A cantilever rod against Euler-Bernoulli beam theory (L = 0.30 m,
     /// r = 2.5 mm, E = 1 GPa, Poisson ratio 0.5, 900 kg/m^3, clamped at x = 0).
     Rod(RodBench),
+    /// A drop falling from rest in still air until its speed settles,
+    /// against Gunn and Kinzer's (1949) terminal velocities.
+    TerminalVelocity(TerminalBench),
+    /// The cost of the rain stages (advance, collide, impact) with a given
+    /// number of drops kept in the air over a scene.
+    Rain(RainBench),
+}
+
+#[derive(Args, Debug)]
+struct TerminalBench {
+    /// Drop diameter, mm (0.1 to 8).
+    #[arg(long)]
+    diameter_mm: f64,
+    /// Time step, s.
+    #[arg(long, default_value_t = 1e-3)]
+    dt: f64,
+    /// Print one JSON object as the last line.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Args, Debug)]
+struct RainBench {
+    /// Drops kept in the air.
+    #[arg(long, default_value_t = 10_000)]
+    drops: usize,
+    /// Built-in scene to rain on.
+    #[arg(long, default_value = "tree")]
+    builtin: String,
+    /// Steps timed (after 5 untimed ones).
+    #[arg(long, default_value_t = 30)]
+    steps: usize,
+    /// Time step, s [default: the scene's frame step over its steps per frame].
+    #[arg(long)]
+    dt: Option<f64>,
+    /// Worker threads for the collision queries [default: one per core].
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Print one JSON object as the last line.
+    #[arg(long)]
+    json: bool,
 }
 
 #[derive(Args, Debug)]
@@ -258,7 +304,127 @@ fn run(cli: Cli) -> Result<(), Failure> {
             Ok(())
         }
         Command::Bench(BenchCommand::Rod(args)) => bench_rod(&args),
+        Command::Bench(BenchCommand::TerminalVelocity(args)) => bench_terminal(&args),
+        Command::Bench(BenchCommand::Rain(args)) => bench_rain(&args),
     }
+}
+
+/// Sets the number of worker threads (once, before any parallel work).
+fn set_threads(threads: Option<usize>) -> Result<(), Failure> {
+    let Some(n) = threads else {
+        return Ok(());
+    };
+    if n == 0 {
+        return Err(anyhow::Error::new(BadInput(
+            "--threads 0: give at least one thread".into(),
+        ))
+        .into());
+    }
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(n)
+        .build_global()
+        .map_err(|e| anyhow::anyhow!("cannot start {n} threads: {e}"))?;
+    Ok(())
+}
+
+fn bench_terminal(args: &TerminalBench) -> Result<(), Failure> {
+    let (lo, hi) = (
+        rainbough::rain::drag::MIN_DIAMETER * 1e3,
+        rainbough::rain::drag::MAX_DIAMETER * 1e3,
+    );
+    if !(args.diameter_mm.is_finite() && (lo..=hi).contains(&args.diameter_mm)) {
+        return Err(anyhow::Error::new(BadInput(format!(
+            "--diameter-mm {}: expected a diameter in [{lo}, {hi}] mm",
+            args.diameter_mm
+        )))
+        .into());
+    }
+    if !(args.dt.is_finite() && args.dt > 0.0 && args.dt <= 1.0) {
+        return Err(anyhow::Error::new(BadInput(format!(
+            "--dt {}: expected a step in (0, 1] s",
+            args.dt
+        )))
+        .into());
+    }
+    let r = terminal_velocity(args.diameter_mm * 1e-3, args.dt);
+    out!("drop of {} mm falling from rest in still air", r.diameter_mm);
+    out!(
+        "  {:<24} {:.4} m/s (settled after {:.2} s)",
+        "terminal velocity",
+        r.terminal_velocity_m_s,
+        r.settle_time_s
+    );
+    match (r.reference_m_s, r.rel_error) {
+        (Some(v), Some(e)) => {
+            out!("  {:<24} {v:.4} m/s", "Gunn-Kinzer (1949)");
+            out!("  {:<24} {:+.3} %", "relative error", e * 100.0);
+        }
+        _ => out!("  Gunn-Kinzer (1949) measured 0.1 to 5.8 mm only: no reference"),
+    }
+    if args.json {
+        let v = serde_json::json!({
+            "diameter_mm": r.diameter_mm,
+            "terminal_velocity_m_s": r.terminal_velocity_m_s,
+            "reference_m_s": r.reference_m_s,
+            "rel_error": r.rel_error,
+            "settle_time_s": r.settle_time_s,
+            "dt": r.dt,
+        });
+        out!("{v}");
+    }
+    Ok(())
+}
+
+fn bench_rain(args: &RainBench) -> Result<(), Failure> {
+    set_threads(args.threads)?;
+    if args.drops > 20_000_000 {
+        return Err(anyhow::Error::new(BadInput(format!(
+            "--drops {}: at most 20000000 drops fit the benchmark's memory",
+            args.drops
+        )))
+        .into());
+    }
+    let scene = builtin::builtin(&args.builtin).map_err(anyhow::Error::from)?;
+    let dt = args
+        .dt
+        .unwrap_or(1.0 / scene.simulation.frame_rate / scene.simulation.steps_per_frame as f64);
+    if !(dt.is_finite() && dt > 0.0 && dt <= 1.0) {
+        return Err(anyhow::Error::new(BadInput(format!(
+            "--dt {dt}: expected a step in (0, 1] s"
+        )))
+        .into());
+    }
+    let origin = format!("built-in scene {}", args.builtin);
+    eprintln!("building {origin} and filling the air with {} drops ...", args.drops);
+    let r = rain_scaling(&scene, &origin, args.drops, args.steps, 5, dt)
+        .map_err(anyhow::Error::from)
+        .with_context(|| format!("rain benchmark on {origin}"))?;
+    out!(
+        "rain on {}: {} drops in the air, {} leaves, {} triangles, {} threads",
+        r.scene,
+        r.drops,
+        r.leaves,
+        r.triangles,
+        rayon::current_num_threads()
+    );
+    out!("  {:<26} {:.3e} s", "time step", r.dt);
+    out!("  {:<26} {:.1}", "impacts per step", r.impacts_per_step);
+    out!("  {:<26} {:.3} ms", "advance drops", r.rain_s * 1e3);
+    out!(
+        "  {:<26} {:.3} ms ({:.0} ns per drop)",
+        "collide",
+        r.collide_s * 1e3,
+        r.collide_per_drop_s * 1e9
+    );
+    out!("  {:<26} {:.3} ms", "impacts", r.impacts_s * 1e3);
+    out!("  {:<26} {:.3} ms", "rain stages together", r.rain_stages_s * 1e3);
+    out!("  {:<26} {:.3} ms", "whole step", r.step_s * 1e3);
+    if args.json {
+        let mut v = serde_json::to_value(&r).expect("results serialise");
+        v["threads"] = serde_json::json!(rayon::current_num_threads());
+        out!("{v}");
+    }
+    Ok(())
 }
 
 /// The scene the arguments name, and how to name it in messages.
@@ -366,6 +532,7 @@ fn init(args: &InitArgs) -> Result<(), Failure> {
 }
 
 fn run_scene(args: &RunArgs) -> Result<(), Failure> {
+    set_threads(args.threads)?;
     let (mut scene, origin) = load_scene(&args.scene)?;
     if let Some(d) = args.duration {
         scene.simulation.duration = d;
@@ -374,6 +541,9 @@ fn run_scene(args: &RunArgs) -> Result<(), Failure> {
         scene.simulation.seed = s;
     }
     let mut world = World::build(&scene, &origin).map_err(anyhow::Error::from)?;
+    for w in &world.warnings {
+        eprintln!("warning: {origin}: {w}");
+    }
     // --out is relative to the working directory; the scene's output.dir to
     // the scene file's folder.
     let out_dir = args
@@ -424,6 +594,17 @@ fn run_scene(args: &RunArgs) -> Result<(), Failure> {
             timings.frames_per_second,
             c.rods,
             c.leaves
+        );
+        let (l, e) = (&summary.ledger, &summary.events);
+        eprintln!(
+            "rain: {} drops spawned ({:.3} mL), {} landed on leaves ({:.3} mL), {} splashed off wood, {} fell below, {} in the air",
+            e.spawned,
+            l.spawned * 1e6,
+            e.landed,
+            l.on_leaves * 1e6,
+            e.splashed,
+            e.fallen,
+            summary.history.last().map_or(0, |h| h.drops_in_air)
         );
         match summary.settled_at_s {
             Some(t) => eprintln!(

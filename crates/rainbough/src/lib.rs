@@ -11,11 +11,14 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod bench;
+pub mod collide;
 pub mod export;
 pub mod leaf;
 pub mod mesh;
+pub mod rain;
 pub mod rod;
 pub mod run;
 pub mod scene;
 pub mod skeleton;
+pub mod water;
 pub mod world;

@@ -10,6 +10,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::export::{ExportError, world_obj, write_atomic};
 use crate::scene::ResolvedModel;
+use crate::water::{WaterEvents, WaterLedger};
 use crate::world::{StageTimings, World, WorldCounts, WorldError};
 
 /// A node slower than this counts as at rest, m/s: it moves 3 um in a
@@ -49,6 +50,10 @@ pub struct FrameRecord {
     pub max_speed: f64,
     /// Displacement of each leaf's apex from its rest position, m.
     pub leaf_tip_displacement: Vec<f64>,
+    /// Drops in the air.
+    pub drops_in_air: usize,
+    /// Where the water is, m^3.
+    pub ledger: WaterLedger,
 }
 
 /// What `summary.json` holds.
@@ -62,6 +67,15 @@ pub struct RunSummary {
     pub seed: u64,
     /// Counts.
     pub counts: WorldCounts,
+    /// Warnings about the scene.
+    pub warnings: Vec<String>,
+    /// Where the water is at the end, m^3.
+    pub ledger: WaterLedger,
+    /// Largest relative imbalance of the ledger over the frames,
+    /// `|spawned - held| / spawned`.
+    pub ledger_max_residual: f64,
+    /// Counts of drops and events.
+    pub events: WaterEvents,
     /// Frames simulated.
     pub frames: u64,
     /// Simulated time, s.
@@ -139,6 +153,8 @@ pub fn run(
                 .zip(&rest_apices)
                 .map(|(a, b)| (*a - *b).length())
                 .collect(),
+            drops_in_air: world.rain.drops.len(),
+            ledger: world.ledger,
         });
         if options.obj_every > 0 && world.frame % options.obj_every as u64 == 0 {
             let path = frames_dir.join(format!("frame_{:05}.obj", world.frame));
@@ -162,6 +178,13 @@ pub fn run(
         model: world.model.clone(),
         seed: world.scene.simulation.seed,
         counts: world.counts(),
+        warnings: world.warnings.clone(),
+        ledger: world.ledger,
+        ledger_max_residual: history
+            .iter()
+            .map(|r| r.ledger.relative_residual().abs())
+            .fold(0.0, f64::max),
+        events: world.events,
         frames: world.frame,
         sim_time: world.time(),
         rest_speed_m_s: REST_SPEED,

@@ -7,13 +7,17 @@ use std::time::Instant;
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
+use crate::collide::impact::{ImpactTransfer, RigidPatch, impact};
+use crate::collide::{Collider, Target};
 use crate::leaf::{Leaf, LeafError, LeafTemplate};
 use crate::mesh::{MeshError, TriMesh, load_obj};
-use crate::rod::{RodError, RodId, RodParams, RodSystem};
+use crate::rain::{MAX_DROPS_IN_AIR, Rain};
+use crate::rod::{NodeId, RingId, RodError, RodId, RodParams, RodSystem};
 use crate::scene::{BranchSource, ResolvedModel, Scene, SceneError};
 use crate::skeleton::procedural::tube_mesh;
 use crate::skeleton::skin::{Skin, ring_motions};
 use crate::skeleton::{Skeleton, SkeletonError, extract};
+use crate::water::{LandedDrop, WATER_DENSITY, WaterEvents, WaterLedger, weight_wrench};
 
 /// Errors of building or stepping a world.
 #[derive(Debug, thiserror::Error)]
@@ -64,11 +68,47 @@ impl WorldError {
 /// Wall time spent in each stage of [`World::step`], s, summed.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct StageTimings {
+    /// Stage 1: spawning and advancing falling drops.
+    pub rain: f64,
+    /// Stage 2: collision of the drops' sweeps with leaves and bark.
+    pub collide: f64,
+    /// Stage 3: impacts (and scripted pokes).
+    pub impacts: f64,
+    /// Stage 4: water on leaves.
+    pub water: f64,
     /// Stage 5: forces on rods (gravity is inside the integrator; here the
-    /// scripted pokes).
+    /// weight of the water on leaves).
     pub forces: f64,
     /// Stage 6: rod integration.
     pub integrate: f64,
+    /// Stage 6: leaf frames, bark skinning and the refit of the collision
+    /// tree.
+    pub refit: f64,
+}
+
+impl StageTimings {
+    /// All stages together, s.
+    #[must_use]
+    pub fn total(&self) -> f64 {
+        self.rain + self.collide + self.impacts + self.water + self.forces + self.integrate + self.refit
+    }
+}
+
+/// One drop's impact.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ImpactEvent {
+    /// When, s (the start of the step).
+    pub time: f64,
+    /// The leaf hit; none for wood.
+    pub leaf: Option<usize>,
+    /// Where, m.
+    pub point: DVec3,
+    /// The drop's diameter, m.
+    pub diameter: f64,
+    /// The drop's velocity, m/s.
+    pub velocity: DVec3,
+    /// What it handed over.
+    pub transfer: ImpactTransfer,
 }
 
 /// Counts that describe a built world.
@@ -124,6 +164,23 @@ pub struct World {
     pub frame: u64,
     /// Stage timings.
     pub timings: StageTimings,
+    /// The rain and the drops in the air.
+    pub rain: Rain,
+    /// Drops that have landed on leaves.
+    pub landed: Vec<LandedDrop>,
+    /// Where the water is.
+    pub ledger: WaterLedger,
+    /// Counts of drops and events.
+    pub events: WaterEvents,
+    /// The impacts of the last step.
+    pub last_impacts: Vec<ImpactEvent>,
+    /// Things worth telling the user about the scene (the run goes on).
+    pub warnings: Vec<String>,
+    collider: Collider,
+    /// The rings each collider bark vertex (bark, then file foliage)
+    /// follows.
+    bark_influences: Vec<[(RingId, f64); 2]>,
+    gravity: DVec3,
     pokes_done: Vec<bool>,
 }
 
@@ -261,7 +318,67 @@ impl World {
             }
         }
         rods.update_derived();
+
+        // The collision trees over leaves and bark (with the file's
+        // foliage, which moves with the bark), and the rain over them.
+        let mut bark_positions = bark.positions.clone();
+        bark_positions.extend_from_slice(&foliage_mesh.positions);
+        let offset = bark.positions.len() as u32;
+        let mut bark_triangles = bark.triangles.clone();
+        bark_triangles.extend(foliage_mesh.triangles.iter().map(|t| t.map(|i| i + offset)));
+        let mut bark_influences = bark_skin.influences().to_vec();
+        bark_influences.extend_from_slice(foliage_skin.influences());
+        let leaf_frames: Vec<_> = leaves.iter().map(|l| l.frame(&rods)).collect();
+        let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+        for p in &bark_positions {
+            lo = lo.min(*p);
+            hi = hi.max(*p);
+        }
+        for (leaf, frame) in leaves.iter().zip(&leaf_frames) {
+            for p in &templates[leaf.template].mesh.positions {
+                let w = frame.transform_point(*p);
+                lo = lo.min(w);
+                hi = hi.max(w);
+            }
+        }
+        let size = (hi - lo).max_element();
+        let collider = Collider::new(
+            &templates,
+            leaves.iter().map(|l| l.template).collect(),
+            leaf_frames,
+            bark_triangles,
+            bark_positions,
+            size,
+        );
+        let (rain, warnings) = Rain::new(
+            &scene.rain,
+            model.rain_schedule,
+            model.drag,
+            lo,
+            hi,
+            seed,
+        );
+        let in_air = rain.peak_drops_in_air();
+        if in_air > MAX_DROPS_IN_AIR {
+            return Err(WorldError::Scene(SceneError::Invalid {
+                path: origin.to_string(),
+                field: "rain".into(),
+                value: format!("about {in_air:.3e} drops in the air at the peak"),
+                expected: format!(
+                    "rain that fits in memory: at most {MAX_DROPS_IN_AIR:.0e} drops in the air (lower the peak rate, or the spawn height or area)"
+                ),
+            }));
+        }
         Ok(Self {
+            rain,
+            landed: Vec::new(),
+            ledger: WaterLedger::default(),
+            events: WaterEvents::default(),
+            last_impacts: Vec::new(),
+            warnings,
+            collider,
+            bark_influences,
+            gravity: DVec3::from_array(scene.simulation.gravity),
             pokes_done: vec![false; scene.simulation.pokes.len()],
             scene: scene.clone(),
             model,
@@ -300,21 +417,103 @@ impl World {
     }
 
     /// Advances by `dt` seconds. The stages, in the order of SPEC.md
-    /// section 1:
+    /// section 1, each timed in [`World::timings`]:
     ///
-    /// 1. rain: spawn and advance falling drops (not built yet);
-    /// 2. collide falling drops with branch and leaf triangles (not built
-    ///    yet);
-    /// 3. impacts: scripted pokes stand in for them for now, as impulses at
-    ///    leaf centres;
-    /// 4. leaf water (not built yet);
-    /// 5. forces on rods: gravity (inside the integrator), drop pressure
-    ///    and hanging weight (with the water stage);
-    /// 6. integrate the rods; leaf frames follow their nodes, and meshes
-    ///    are re-skinned on demand ([`World::deformed_bark`]).
+    /// 1. rain: spawn the step's drops (the schedule's Poisson count and
+    ///    scripted drops), advance every falling drop under gravity, drag
+    ///    and wind;
+    /// 2. collide each drop's sweep in the step with the leaves and bark
+    ///    (two-level bounding volume hierarchy, [`crate::collide`]);
+    /// 3. impacts: each hit hands the drop's momentum (physical) or energy
+    ///    (paper) to the rod nodes under it ([`crate::collide::impact`]);
+    ///    a drop on a leaf lands there, one on wood splashes off; drops
+    ///    below the scene have fallen; scripted pokes are applied;
+    /// 4. leaf water: landed drops stay where they landed (flow, merging
+    ///    and dripping are not built yet);
+    /// 5. forces on rods: gravity (inside the integrator) and the weight of
+    ///    the water on each leaf at its points;
+    /// 6. integrate the rods; move the leaf frames and re-skin the bark to
+    ///    the new pose and refit the collision tree.
     pub fn step(&mut self, dt: f64) -> Result<(), WorldError> {
-        let t0 = Instant::now();
         let now = self.time();
+        let t0 = Instant::now();
+        // 1. Rain.
+        let spawned = self.rain.spawn(now, dt);
+        self.ledger.spawned += spawned.volume;
+        self.events.spawned += spawned.count;
+        self.rain.advance(now, dt, self.gravity);
+        let t1 = Instant::now();
+        // 2. Collide.
+        let hits = self.collider.cast_all(
+            &self.templates,
+            &self.rain.drops.previous,
+            &self.rain.drops.position,
+        );
+        let t2 = Instant::now();
+        // 3. Impacts, in drop order.
+        self.last_impacts.clear();
+        let mut gone = vec![false; self.rain.drops.len()];
+        for hit in &hits {
+            let i = hit.drop;
+            let drops = &self.rain.drops;
+            let volume = drops.volume(i);
+            let velocity = drops.velocity[i];
+            let diameter = drops.diameter[i];
+            let nodes = self.nodes_under(&hit.target)?;
+            let transfer = match RigidPatch::new(&self.rods, &nodes)? {
+                Some(patch) => impact(
+                    &mut self.rods,
+                    &patch,
+                    hit.point,
+                    WATER_DENSITY * volume,
+                    velocity,
+                    self.model.impact,
+                    self.scene.rain.impact_loss,
+                )?,
+                None => ImpactTransfer::default(),
+            };
+            let leaf = match hit.target {
+                Target::Leaf { leaf, local, uv } => {
+                    self.landed.push(LandedDrop {
+                        leaf,
+                        local,
+                        uv,
+                        volume,
+                        time: now,
+                    });
+                    self.ledger.on_leaves += volume;
+                    self.events.landed += 1;
+                    Some(leaf)
+                }
+                Target::Bark { .. } => {
+                    self.ledger.splashed += volume;
+                    self.events.splashed += 1;
+                    None
+                }
+            };
+            self.events.impacts += 1;
+            self.last_impacts.push(ImpactEvent {
+                time: now,
+                leaf,
+                point: hit.point,
+                diameter,
+                velocity,
+                transfer,
+            });
+            gone[i] = true;
+        }
+        let floor = self.rain.floor_z;
+        for (i, p) in self.rain.drops.position.iter().enumerate() {
+            if !gone[i] && p.z < floor {
+                gone[i] = true;
+                self.ledger.fallen += self.rain.drops.volume(i);
+                self.events.fallen += 1;
+            }
+        }
+        self.rain.drops.retain(|i| !gone[i]);
+        self.ledger.in_air = (0..self.rain.drops.len())
+            .map(|i| self.rain.drops.volume(i))
+            .sum();
         for (i, poke) in self.scene.simulation.pokes.iter().enumerate() {
             if !self.pokes_done[i] && poke.time <= now + 0.5 * dt {
                 let leaf = &self.leaves[poke.leaf];
@@ -326,12 +525,88 @@ impl World {
                 self.pokes_done[i] = true;
             }
         }
-        let t1 = Instant::now();
+        let t3 = Instant::now();
+        // 4. Leaf water: nothing moves yet.
+        let t4 = Instant::now();
+        // 5. Forces: the weight of the water on each leaf.
+        if !self.landed.is_empty() {
+            let mut per_leaf: Vec<Vec<(DVec3, f64)>> = vec![Vec::new(); self.leaves.len()];
+            let frames: Vec<_> = self.leaves.iter().map(|l| l.frame(&self.rods)).collect();
+            for d in &self.landed {
+                per_leaf[d.leaf].push((frames[d.leaf].transform_point(d.local), d.mass()));
+            }
+            for (k, drops) in per_leaf.iter().enumerate() {
+                if drops.is_empty() {
+                    continue;
+                }
+                let (force, moment) = weight_wrench(drops, self.gravity);
+                let nodes = self.leaf_patch_nodes(k)?;
+                if let Some(patch) = RigidPatch::new(&self.rods, &nodes)? {
+                    for (n, f) in patch.wrench_shares(force, moment) {
+                        self.rods.apply_force(&[(n, 1.0)], f)?;
+                    }
+                }
+            }
+        }
+        let t5 = Instant::now();
+        // 6. Integrate, then move the collision geometry.
         self.rods.step(dt)?;
-        let t2 = Instant::now();
-        self.timings.forces += (t1 - t0).as_secs_f64();
-        self.timings.integrate += (t2 - t1).as_secs_f64();
+        let t6 = Instant::now();
+        self.refit();
+        let t7 = Instant::now();
+        let tm = &mut self.timings;
+        tm.rain += (t1 - t0).as_secs_f64();
+        tm.collide += (t2 - t1).as_secs_f64();
+        tm.impacts += (t3 - t2).as_secs_f64();
+        tm.water += (t4 - t3).as_secs_f64();
+        tm.forces += (t5 - t4).as_secs_f64();
+        tm.integrate += (t6 - t5).as_secs_f64();
+        tm.refit += (t7 - t6).as_secs_f64();
         Ok(())
+    }
+
+    /// The nodes of a leaf and of its petiole's tip ring, which move as
+    /// one plate.
+    fn leaf_patch_nodes(&self, leaf: usize) -> Result<Vec<NodeId>, RodError> {
+        let l = &self.leaves[leaf];
+        let mut nodes = l.nodes.to_vec();
+        nodes.extend_from_slice(&self.rods.ring_nodes(l.ring)?);
+        Ok(nodes)
+    }
+
+    /// The rod nodes under a hit: the leaf's plate, or the nodes of the
+    /// rings the bark triangle's corners follow.
+    fn nodes_under(&self, target: &Target) -> Result<Vec<NodeId>, RodError> {
+        match *target {
+            Target::Leaf { leaf, .. } => self.leaf_patch_nodes(leaf),
+            Target::Bark { triangle, .. } => {
+                let mut nodes = Vec::with_capacity(6);
+                for v in self.collider.bark_triangle(triangle) {
+                    for (ring, w) in self.bark_influences[v as usize] {
+                        if w > 0.0 {
+                            for n in self.rods.ring_nodes(ring)? {
+                                if !nodes.contains(&n) {
+                                    nodes.push(n);
+                                }
+                            }
+                        }
+                    }
+                }
+                Ok(nodes)
+            }
+        }
+    }
+
+    /// Moves the collision geometry to the rods' current pose.
+    fn refit(&mut self) {
+        let frames: Vec<_> = self.leaves.iter().map(|l| l.frame(&self.rods)).collect();
+        let motions = ring_motions(&self.rods);
+        let mut bark = Vec::new();
+        let mut foliage = Vec::new();
+        self.bark_skin.deform(&motions, &mut bark);
+        self.foliage_skin.deform(&motions, &mut foliage);
+        bark.extend_from_slice(&foliage);
+        self.collider.update(&frames, &bark);
     }
 
     /// Advances one frame (`steps_per_frame` steps).

@@ -19,6 +19,13 @@ use rainbough::scene::{BranchSource, MeshBranch, Scene};
 use rainbough::skeleton::{SkeletonParams, extract};
 use rainbough::world::World;
 
+/// A built-in scene without its rain: these tests watch the branch settle.
+fn dry(name: &str) -> Scene {
+    let mut scene = builtin(name).unwrap();
+    scene.rain.enabled = false;
+    scene
+}
+
 fn data(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("tests/data/meshes")
@@ -106,7 +113,7 @@ fn builtin_scenes_have_their_counts() {
 #[test]
 fn small_builtin_scenes_settle_without_drift() {
     for name in ["default", "single-leaf", "table1-1", "table1-2", "table1-3"] {
-        let mut scene = builtin(name).unwrap();
+        let mut scene = dry(name);
         // The paper preset's explicit integrator needs microsecond steps on
         // these petioles; the rest is the same under backward Euler.
         scene.model.integrator = Some(rainbough::rod::Integrator::BackwardEuler);
@@ -118,13 +125,13 @@ fn small_builtin_scenes_settle_without_drift() {
 
 #[test]
 fn the_tree_settles() {
-    let mut world = World::build(&builtin("tree").unwrap(), "tree").unwrap();
+    let mut world = World::build(&dry("tree"), "tree").unwrap();
     let at = settle(&mut world, 30.0);
     eprintln!("tree: at rest from {at:.2} s");
 }
 
 fn mesh_scene(file: &str) -> Scene {
-    let mut scene = builtin("default").unwrap();
+    let mut scene = dry("default");
     scene.name = file.to_string();
     scene.branch.source = BranchSource::Mesh(MeshBranch {
         file: data(file),
@@ -314,7 +321,7 @@ fn the_skin_follows_the_rods() {
 
 #[test]
 fn leaves_ride_on_their_petiole_tips() {
-    let mut world = World::build(&builtin("default").unwrap(), "default").unwrap();
+    let mut world = World::build(&dry("default"), "default").unwrap();
     settle(&mut world, 20.0);
     for leaf in &world.leaves {
         let tip = world.rods.ring_frame(leaf.ring).unwrap().origin;
@@ -359,7 +366,7 @@ fn same_scene_and_seed_give_the_same_bytes() {
 fn a_poked_leaf_springs_back_and_rings_down() {
     // An impulse on a leaf at rest moves it; damping brings it back to the
     // same rest pose (a linear elastic system has one equilibrium).
-    let mut scene = builtin("single-leaf").unwrap();
+    let mut scene = dry("single-leaf");
     scene.simulation.pokes = vec![rainbough::scene::Poke {
         time: 1.5,
         leaf: 0,

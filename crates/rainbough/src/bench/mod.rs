@@ -2,3 +2,4 @@
 //! `rainbough bench ...` prints what these functions return.
 
 pub mod rod;
+pub mod rain;

@@ -14,6 +14,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::leaf::LeafParams;
 use crate::mesh::MeshImport;
+use crate::rain::{DragModel, RainParams, Schedule};
 use crate::rod::{DampingModel, Integrator, RodMaterial};
 use crate::skeleton::SkeletonParams;
 use crate::skeleton::procedural::{PetiolePlacement, ProceduralBranch};
@@ -133,6 +134,9 @@ pub struct ModelChoices {
     /// along-springs, Kelvin-Voigt; paper: mass, the paper's diagonal
     /// damping matrix D).
     pub damping: Option<DampingModel>,
+    /// Air drag on falling drops (physical: terminal, calibrated to Gunn
+    /// and Kinzer; paper: none, Newton with gravity alone).
+    pub drag: Option<DragModel>,
 }
 
 /// The model choices after applying the preset.
@@ -152,6 +156,10 @@ pub struct ResolvedModel {
     pub retention: RetentionModel,
     /// Rod damping model.
     pub damping: DampingModel,
+    /// Air drag on falling drops.
+    pub drag: DragModel,
+    /// What the rain's normal curve shapes (from `rain.schedule`).
+    pub rain_schedule: Schedule,
 }
 
 /// Where the branch comes from.
@@ -336,6 +344,8 @@ pub struct Scene {
     pub petiole: RodMaterial,
     /// Kinds of leaves.
     pub leaves: Vec<LeafParams>,
+    /// Rain.
+    pub rain: RainParams,
     /// Simulation settings.
     pub simulation: SimulationSection,
     /// Camera.
@@ -374,6 +384,7 @@ impl Default for Scene {
             wood: RodMaterial::default(),
             petiole: default_petiole_material(),
             leaves: vec![LeafParams::default()],
+            rain: RainParams::default(),
             simulation: SimulationSection::default(),
             camera: CameraSection::default(),
             lights: vec![Light {
@@ -517,6 +528,16 @@ impl Scene {
             } else {
                 DampingModel::AlongSprings
             }),
+            drag: self.model.drag.unwrap_or(if paper {
+                DragModel::None
+            } else {
+                DragModel::Terminal
+            }),
+            rain_schedule: self.rain.schedule.unwrap_or(if paper {
+                Schedule::DropCount
+            } else {
+                Schedule::RainRate
+            }),
         }
     }
 
@@ -606,6 +627,9 @@ impl Scene {
                 other => bad(name, String::new(), &other.to_string()),
             })?;
         }
+        self.rain.validate().map_err(|e| {
+            bad(&format!("rain.{}", e.field), e.value.clone(), &e.expected)
+        })?;
         if self.leaf_count() > MAX_LEAVES {
             return Err(bad(
                 "leaves[].count",

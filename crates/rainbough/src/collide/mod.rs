@@ -1,0 +1,388 @@
+//! Collision of falling drops with the branch and its leaves (SPEC.md
+//! section 5).
+//!
+//! Testing N drops against M leaves of P triangles each is O(N M P). Here
+//! a two-level bounding volume hierarchy (parry's [`Bvh`]) brings it to
+//! about O(N log(M P)):
+//!
+//! - one tree per kind of leaf over its triangles in the leaf's own frame,
+//!   built once (a leaf is a rigid plate, so its triangles never move in
+//!   that frame);
+//! - one tree over the leaves (their boxes swept from the last pose to
+//!   this one) and the bark triangles (likewise swept), refitted every
+//!   step.
+//!
+//! Each drop is tested as the segment it swept in the step, so a fast drop
+//! cannot pass through a thin leaf between two steps. The test is made in
+//! the moving leaf's frame: the segment runs from the drop's old position
+//! in the leaf's old frame to its new position in the leaf's new frame,
+//! which is exact for the relative motion when it is linear in that frame.
+//! A bark triangle is tested at its new position against the segment
+//! shifted by the triangle's own displacement in the step. Leaf hits
+//! outside the outline (the texture's alpha) are discarded, and the nearest
+//! remaining hit along the segment wins.
+
+pub mod impact;
+
+use glam::DVec3;
+use parry3d_f64::bounding_volume::Aabb;
+use parry3d_f64::partitioning::{Bvh, BvhBuildStrategy, BvhWorkspace};
+use parry3d_f64::query::Ray;
+use rayon::prelude::*;
+
+use crate::leaf::LeafTemplate;
+use crate::rod::Frame;
+
+/// Boxes are padded by this share of the scene's size against rounding.
+const PAD: f64 = 1e-9;
+
+/// What a drop hit.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Target {
+    /// A leaf.
+    Leaf {
+        /// Index of the leaf.
+        leaf: usize,
+        /// The hit point in the leaf's frame, m.
+        local: DVec3,
+        /// Texture coordinates of the hit, in [0, 1]^2.
+        uv: [f64; 2],
+    },
+    /// A bark triangle (or a foliage triangle of a mesh file, carried
+    /// with the bark).
+    Bark {
+        /// Index of the triangle in [`Collider`]'s bark triangles.
+        triangle: usize,
+        /// Barycentric weights of the hit point on its corners.
+        weights: [f64; 3],
+    },
+}
+
+/// A drop's first hit in a step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Hit {
+    /// Index of the drop.
+    pub drop: usize,
+    /// Share of the step's segment at the hit, in [0, 1].
+    pub t: f64,
+    /// The hit point now, world coordinates, m.
+    pub point: DVec3,
+    /// What was hit.
+    pub target: Target,
+}
+
+/// Where a segment crosses a triangle: the segment parameter and the
+/// barycentric weights of the corners, both sides of the triangle counted.
+/// Inclusive at the edges, so a segment through a shared edge hits one of
+/// its triangles.
+#[must_use]
+pub fn segment_triangle(p0: DVec3, p1: DVec3, tri: [DVec3; 3]) -> Option<(f64, [f64; 3])> {
+    // Moller and Trumbore (1997).
+    let dir = p1 - p0;
+    let e1 = tri[1] - tri[0];
+    let e2 = tri[2] - tri[0];
+    let h = dir.cross(e2);
+    let det = e1.dot(h);
+    let scale = e1.length_squared().max(e2.length_squared()) * dir.length();
+    if det.abs() <= 1e-14 * scale || !det.is_finite() {
+        return None;
+    }
+    let inv = 1.0 / det;
+    let s = p0 - tri[0];
+    let u = inv * s.dot(h);
+    const EDGE: f64 = 1e-12;
+    if !(-EDGE..=1.0 + EDGE).contains(&u) {
+        return None;
+    }
+    let q = s.cross(e1);
+    let v = inv * dir.dot(q);
+    if v < -EDGE || u + v > 1.0 + EDGE {
+        return None;
+    }
+    let t = inv * e2.dot(q);
+    if !(0.0..=1.0).contains(&t) {
+        return None;
+    }
+    Some((t, [1.0 - u - v, u, v]))
+}
+
+/// The collision structure of a world.
+pub struct Collider {
+    /// Per leaf kind: its triangles' tree in the leaf frame.
+    template_trees: Vec<Bvh>,
+    /// Per leaf kind: the bounds of its mesh in the leaf frame.
+    template_bounds: Vec<(DVec3, DVec3)>,
+    /// The kind of each leaf.
+    leaf_template: Vec<usize>,
+    /// Leaf frames at the start and the end of the step.
+    leaf_previous: Vec<Frame>,
+    leaf_now: Vec<Frame>,
+    /// Bark (and file foliage) triangles, as vertex indices.
+    bark_triangles: Vec<[u32; 3]>,
+    bark_previous: Vec<DVec3>,
+    bark_now: Vec<DVec3>,
+    top: Bvh,
+    workspace: BvhWorkspace,
+    pad: f64,
+}
+
+fn aabb_of(points: impl IntoIterator<Item = DVec3>, pad: f64) -> Aabb {
+    let mut lo = DVec3::splat(f64::INFINITY);
+    let mut hi = DVec3::splat(f64::NEG_INFINITY);
+    for p in points {
+        lo = lo.min(p);
+        hi = hi.max(p);
+    }
+    Aabb::new(lo - DVec3::splat(pad), hi + DVec3::splat(pad))
+}
+
+fn box_corners(lo: DVec3, hi: DVec3) -> [DVec3; 8] {
+    std::array::from_fn(|k| {
+        DVec3::new(
+            if k & 1 == 0 { lo.x } else { hi.x },
+            if k & 2 == 0 { lo.y } else { hi.y },
+            if k & 4 == 0 { lo.z } else { hi.z },
+        )
+    })
+}
+
+impl Collider {
+    /// Builds the trees: leaf kinds (`templates`), the leaves (`leaf_template`
+    /// the kind of each, `leaf_frames` their frames now), and the bark
+    /// triangles over `bark_positions`. `size` is the scene's size, m.
+    #[must_use]
+    pub fn new(
+        templates: &[LeafTemplate],
+        leaf_template: Vec<usize>,
+        leaf_frames: Vec<Frame>,
+        bark_triangles: Vec<[u32; 3]>,
+        bark_positions: Vec<DVec3>,
+        size: f64,
+    ) -> Self {
+        let pad = PAD * size.max(1e-3);
+        let mut template_trees = Vec::new();
+        let mut template_bounds = Vec::new();
+        for t in templates {
+            let m = &t.mesh;
+            let boxes: Vec<Aabb> = m
+                .triangles
+                .iter()
+                .map(|tri| aabb_of(tri.map(|i| m.positions[i as usize]), pad))
+                .collect();
+            template_trees.push(Bvh::from_leaves(BvhBuildStrategy::Binned, &boxes));
+            template_bounds.push(m.bounds());
+        }
+        let mut collider = Self {
+            template_trees,
+            template_bounds,
+            leaf_template,
+            leaf_previous: leaf_frames.clone(),
+            leaf_now: leaf_frames,
+            bark_triangles,
+            bark_previous: bark_positions.clone(),
+            bark_now: bark_positions,
+            top: Bvh::new(),
+            workspace: BvhWorkspace::default(),
+            pad,
+        };
+        let boxes = collider.top_boxes();
+        collider.top = Bvh::from_leaves(BvhBuildStrategy::Binned, &boxes);
+        collider
+    }
+
+    /// Number of leaves.
+    #[must_use]
+    pub fn leaf_count(&self) -> usize {
+        self.leaf_now.len()
+    }
+
+    /// Number of bark triangles.
+    #[must_use]
+    pub fn bark_triangle_count(&self) -> usize {
+        self.bark_triangles.len()
+    }
+
+    /// The corners of bark triangle `k`, vertex indices.
+    #[must_use]
+    pub fn bark_triangle(&self, k: usize) -> [u32; 3] {
+        self.bark_triangles[k]
+    }
+
+    /// The swept boxes of every top-level object: leaves, then bark
+    /// triangles.
+    fn top_boxes(&self) -> Vec<Aabb> {
+        let mut boxes = Vec::with_capacity(self.leaf_now.len() + self.bark_triangles.len());
+        for (i, &t) in self.leaf_template.iter().enumerate() {
+            boxes.push(self.leaf_box(i, t));
+        }
+        for tri in &self.bark_triangles {
+            boxes.push(aabb_of(
+                tri.iter().flat_map(|&i| {
+                    [self.bark_previous[i as usize], self.bark_now[i as usize]]
+                }),
+                self.pad,
+            ));
+        }
+        boxes
+    }
+
+    fn leaf_box(&self, i: usize, template: usize) -> Aabb {
+        let (lo, hi) = self.template_bounds[template];
+        let corners = box_corners(lo, hi);
+        let (a, b) = (self.leaf_previous[i], self.leaf_now[i]);
+        // Between the two poses the blade may swing outside both boxes by
+        // up to the largest corner displacement: pad by it.
+        let mut swing: f64 = 0.0;
+        for c in corners {
+            swing = swing.max(a.transform_point(c).distance(b.transform_point(c)));
+        }
+        aabb_of(
+            corners
+                .iter()
+                .flat_map(|&c| [a.transform_point(c), b.transform_point(c)]),
+            self.pad + 0.5 * swing,
+        )
+    }
+
+    /// Moves the geometry to its new pose (leaf frames and bark vertex
+    /// positions) and refits the top tree; the old pose becomes the start
+    /// of the next sweep.
+    pub fn update(&mut self, leaf_frames: &[Frame], bark_positions: &[DVec3]) {
+        std::mem::swap(&mut self.leaf_previous, &mut self.leaf_now);
+        self.leaf_now.clear();
+        self.leaf_now.extend_from_slice(leaf_frames);
+        std::mem::swap(&mut self.bark_previous, &mut self.bark_now);
+        self.bark_now.clear();
+        self.bark_now.extend_from_slice(bark_positions);
+        let boxes = self.top_boxes();
+        for (k, b) in boxes.into_iter().enumerate() {
+            self.top.insert_or_update_partially(b, k as u32, 0.0);
+        }
+        self.top.refit(&mut self.workspace);
+    }
+
+    /// The first hit of the segment `p0 -> p1` (a drop's sweep in the
+    /// step), if any.
+    #[must_use]
+    pub fn cast(&self, templates: &[LeafTemplate], p0: DVec3, p1: DVec3) -> Option<(f64, DVec3, Target)> {
+        let query = aabb_of([p0, p1], self.pad);
+        let leaves = self.leaf_now.len();
+        let mut best: Option<(f64, DVec3, Target)> = None;
+        for k in self.top.intersect_aabb(&query) {
+            let k = k as usize;
+            let hit = if k < leaves {
+                self.cast_leaf(templates, k, p0, p1)
+            } else {
+                self.cast_bark(k - leaves, p0, p1)
+            };
+            if let Some(h) = hit
+                && best.is_none_or(|b| h.0 < b.0)
+            {
+                best = Some(h);
+            }
+        }
+        best
+    }
+
+    fn cast_leaf(
+        &self,
+        templates: &[LeafTemplate],
+        leaf: usize,
+        p0: DVec3,
+        p1: DVec3,
+    ) -> Option<(f64, DVec3, Target)> {
+        let t = self.leaf_template[leaf];
+        let template = &templates[t];
+        let q0 = self.leaf_previous[leaf].inverse_transform_point(p0);
+        let q1 = self.leaf_now[leaf].inverse_transform_point(p1);
+        let mesh = &template.mesh;
+        let ray = Ray::new(q0, q1 - q0);
+        let (_, (s, (local, uv))) = self.template_trees[t].find_best(
+            1.0,
+            |node, best| node.cast_ray(&ray, best),
+            |tri, best| {
+                let tri = mesh.triangles[tri as usize];
+                let corners = tri.map(|i| mesh.positions[i as usize]);
+                let (s, w) = segment_triangle(q0, q1, corners)?;
+                if s > best {
+                    return None;
+                }
+                let uv = [0, 1].map(|c| {
+                    (0..3)
+                        .map(|j| w[j] * mesh.uvs[tri[j] as usize][c])
+                        .sum::<f64>()
+                        .clamp(0.0, 1.0)
+                });
+                // The outline: a hit where the alpha cuts the blade away
+                // is no hit.
+                if !template.textures.inside_uv(uv[0], uv[1]) {
+                    return None;
+                }
+                let local = (0..3).map(|j| w[j] * corners[j]).sum::<DVec3>();
+                Some((s, (local, uv)))
+            },
+        )?;
+        let point = self.leaf_now[leaf].transform_point(local);
+        Some((s, point, Target::Leaf { leaf, local, uv }))
+    }
+
+    fn cast_bark(&self, triangle: usize, p0: DVec3, p1: DVec3) -> Option<(f64, DVec3, Target)> {
+        let tri = self.bark_triangles[triangle];
+        let now = tri.map(|i| self.bark_now[i as usize]);
+        let before = tri.map(|i| self.bark_previous[i as usize]);
+        let shift = (now[0] + now[1] + now[2] - before[0] - before[1] - before[2]) / 3.0;
+        let (s, weights) = segment_triangle(p0 + shift, p1, now)?;
+        let point = (0..3).map(|j| weights[j] * now[j]).sum::<DVec3>();
+        Some((s, point, Target::Bark { triangle, weights }))
+    }
+
+    /// The first hit of every drop's sweep (`previous[i] -> position[i]`),
+    /// in drop order; the queries run in parallel and the result does not
+    /// depend on the number of threads.
+    #[must_use]
+    pub fn cast_all(
+        &self,
+        templates: &[LeafTemplate],
+        previous: &[DVec3],
+        position: &[DVec3],
+    ) -> Vec<Hit> {
+        let hits: Vec<Option<Hit>> = previous
+            .par_iter()
+            .zip(position.par_iter())
+            .enumerate()
+            .with_min_len(256)
+            .map(|(i, (&p0, &p1))| {
+                self.cast(templates, p0, p1).map(|(t, point, target)| Hit {
+                    drop: i,
+                    t,
+                    point,
+                    target,
+                })
+            })
+            .collect();
+        hits.into_iter().flatten().collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_segment_through_a_shared_edge_hits_one_of_its_triangles() {
+        let a = DVec3::new(0.0, 0.0, 0.0);
+        let b = DVec3::new(1.0, 0.0, 0.0);
+        let c = DVec3::new(1.0, 1.0, 0.0);
+        let d = DVec3::new(0.0, 1.0, 0.0);
+        // Down through the diagonal a-c.
+        let p0 = DVec3::new(0.5, 0.5, 1.0);
+        let p1 = DVec3::new(0.5, 0.5, -1.0);
+        let hits = [segment_triangle(p0, p1, [a, b, c]), segment_triangle(p0, p1, [a, c, d])];
+        assert!(hits.iter().any(Option::is_some));
+        let (t, w) = hits.iter().flatten().next().unwrap();
+        assert!((t - 0.5).abs() < 1e-15);
+        assert!((w.iter().sum::<f64>() - 1.0).abs() < 1e-15);
+        // A segment that stops short does not hit.
+        assert!(segment_triangle(p0, DVec3::new(0.5, 0.5, 0.1), [a, b, c]).is_none());
+    }
+}

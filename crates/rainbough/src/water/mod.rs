@@ -1,0 +1,101 @@
+//! Water that has reached the branch system, and the ledger that accounts
+//! for every drop of it (SPEC.md section 6, water ledger).
+//!
+//! A drop that hits a leaf lands on the leaf's grid at the hit point and
+//! stays there as [`LandedDrop`]; its weight loads the leaf at that point.
+//! A drop that hits wood splashes off. The [`WaterLedger`] keeps the
+//! volumes: spawned = in the air + on leaves + hanging + splashed off wood +
+//! fallen below the scene, to rounding, at every step.
+
+use glam::DVec3;
+use serde::{Deserialize, Serialize};
+
+/// Density of water at 20 C, kg/m^3.
+pub const WATER_DENSITY: f64 = 998.2;
+
+/// A drop resting where it landed on a leaf.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LandedDrop {
+    /// The leaf.
+    pub leaf: usize,
+    /// Where, in the leaf's frame, m.
+    pub local: DVec3,
+    /// Texture coordinates, in [0, 1]^2.
+    pub uv: [f64; 2],
+    /// Volume, m^3.
+    pub volume: f64,
+    /// When it landed, s.
+    pub time: f64,
+}
+
+impl LandedDrop {
+    /// Mass, kg.
+    #[must_use]
+    pub fn mass(&self) -> f64 {
+        WATER_DENSITY * self.volume
+    }
+}
+
+/// Where the water is, by volume, m^3.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct WaterLedger {
+    /// Spawned by the rain (scripted drops included).
+    pub spawned: f64,
+    /// Falling now.
+    pub in_air: f64,
+    /// On leaves.
+    pub on_leaves: f64,
+    /// Hanging from leaf edges.
+    pub hanging: f64,
+    /// Splashed off wood.
+    pub splashed: f64,
+    /// Fallen below the scene.
+    pub fallen: f64,
+}
+
+impl WaterLedger {
+    /// `spawned - (in_air + on_leaves + hanging + splashed + fallen)`,
+    /// relative to `spawned` (0 when nothing was spawned).
+    #[must_use]
+    pub fn relative_residual(&self) -> f64 {
+        let held = self.in_air + self.on_leaves + self.hanging + self.splashed + self.fallen;
+        if self.spawned == 0.0 {
+            held
+        } else {
+            (self.spawned - held) / self.spawned
+        }
+    }
+}
+
+/// Counts of drops and events.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct WaterEvents {
+    /// Drops spawned.
+    pub spawned: u64,
+    /// Drops that hit a leaf or wood.
+    pub impacts: u64,
+    /// Drops that landed on a leaf.
+    pub landed: u64,
+    /// Drops that splashed off wood.
+    pub splashed: u64,
+    /// Drops that fell below the scene.
+    pub fallen: u64,
+    /// Drops on leaves that merged.
+    pub merges: u64,
+    /// Hanging drops that let go.
+    pub drips: u64,
+}
+
+/// The weight of the water on one leaf as a force and its point: the
+/// force, N, and the moment about the world origin, N m.
+#[must_use]
+pub fn weight_wrench(drops: &[(DVec3, f64)], gravity: DVec3) -> (DVec3, DVec3) {
+    let mut force = DVec3::ZERO;
+    let mut moment = DVec3::ZERO;
+    for &(p, m) in drops {
+        let f = m * gravity;
+        force += f;
+        moment += p.cross(f);
+    }
+    (force, moment)
+}
