@@ -315,10 +315,9 @@ fn set_threads(threads: Option<usize>) -> Result<(), Failure> {
         return Ok(());
     };
     if n == 0 {
-        return Err(anyhow::Error::new(BadInput(
-            "--threads 0: give at least one thread".into(),
-        ))
-        .into());
+        return Err(
+            anyhow::Error::new(BadInput("--threads 0: give at least one thread".into())).into(),
+        );
     }
     rayon::ThreadPoolBuilder::new()
         .num_threads(n)
@@ -347,7 +346,10 @@ fn bench_terminal(args: &TerminalBench) -> Result<(), Failure> {
         .into());
     }
     let r = terminal_velocity(args.diameter_mm * 1e-3, args.dt);
-    out!("drop of {} mm falling from rest in still air", r.diameter_mm);
+    out!(
+        "drop of {} mm falling from rest in still air",
+        r.diameter_mm
+    );
     out!(
         "  {:<24} {:.4} m/s (settled after {:.2} s)",
         "terminal velocity",
@@ -395,7 +397,10 @@ fn bench_rain(args: &RainBench) -> Result<(), Failure> {
         .into());
     }
     let origin = format!("built-in scene {}", args.builtin);
-    eprintln!("building {origin} and filling the air with {} drops ...", args.drops);
+    eprintln!(
+        "building {origin} and filling the air with {} drops ...",
+        args.drops
+    );
     let r = rain_scaling(&scene, &origin, args.drops, args.steps, 5, dt)
         .map_err(anyhow::Error::from)
         .with_context(|| format!("rain benchmark on {origin}"))?;
@@ -417,7 +422,11 @@ fn bench_rain(args: &RainBench) -> Result<(), Failure> {
         r.collide_per_drop_s * 1e9
     );
     out!("  {:<26} {:.3} ms", "impacts", r.impacts_s * 1e3);
-    out!("  {:<26} {:.3} ms", "rain stages together", r.rain_stages_s * 1e3);
+    out!(
+        "  {:<26} {:.3} ms",
+        "rain stages together",
+        r.rain_stages_s * 1e3
+    );
     out!("  {:<26} {:.3} ms", "whole step", r.step_s * 1e3);
     if args.json {
         let mut v = serde_json::to_value(&r).expect("results serialise");

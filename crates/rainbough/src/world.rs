@@ -90,7 +90,13 @@ impl StageTimings {
     /// All stages together, s.
     #[must_use]
     pub fn total(&self) -> f64 {
-        self.rain + self.collide + self.impacts + self.water + self.forces + self.integrate + self.refit
+        self.rain
+            + self.collide
+            + self.impacts
+            + self.water
+            + self.forces
+            + self.integrate
+            + self.refit
     }
 }
 
@@ -350,14 +356,8 @@ impl World {
             bark_positions,
             size,
         );
-        let (rain, warnings) = Rain::new(
-            &scene.rain,
-            model.rain_schedule,
-            model.drag,
-            lo,
-            hi,
-            seed,
-        );
+        let (rain, warnings) =
+            Rain::new(&scene.rain, model.rain_schedule, model.drag, lo, hi, seed);
         let in_air = rain.peak_drops_in_air();
         if in_air > MAX_DROPS_IN_AIR {
             return Err(WorldError::Scene(SceneError::Invalid {

@@ -1,5 +1,5 @@
 //! Benchmarks: problems with known answers, timed. The command line's
 //! `rainbough bench ...` prints what these functions return.
 
-pub mod rod;
 pub mod rain;
+pub mod rod;

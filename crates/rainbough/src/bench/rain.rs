@@ -118,7 +118,10 @@ pub fn rain_scaling(
     scene.rain.enabled = false;
     scene.rain.drops.clear();
     let mut world = World::build(&scene, origin)?;
-    let mut rng = rand_pcg::Pcg64::new(0xcafe_f00d_d15e_a5e5, 0xa02b_dbf7_bb3c_0a7a_c28f_a64a_5f2f_4ec5);
+    let mut rng = rand_pcg::Pcg64::new(
+        0xcafe_f00d_d15e_a5e5,
+        0xa02b_dbf7_bb3c_0a7a_c28f_a64a_5f2f_4ec5,
+    );
     let sizes = [1.0e-3, 2.0e-3, 3.0e-3];
     let fill = |world: &mut World, rng: &mut rand_pcg::Pcg64, full_column: bool| {
         use rand::RngExt;

@@ -229,7 +229,12 @@ pub fn impact(
             if speed == 0.0 {
                 DVec3::ZERO
             } else {
-                patch.impulse_for_energy(system, point, velocity / speed, (1.0 - loss) * drop_energy)
+                patch.impulse_for_energy(
+                    system,
+                    point,
+                    velocity / speed,
+                    (1.0 - loss) * drop_energy,
+                )
             }
         }
     };

@@ -217,9 +217,8 @@ impl Collider {
         }
         for tri in &self.bark_triangles {
             boxes.push(aabb_of(
-                tri.iter().flat_map(|&i| {
-                    [self.bark_previous[i as usize], self.bark_now[i as usize]]
-                }),
+                tri.iter()
+                    .flat_map(|&i| [self.bark_previous[i as usize], self.bark_now[i as usize]]),
                 self.pad,
             ));
         }
@@ -264,7 +263,12 @@ impl Collider {
     /// The first hit of the segment `p0 -> p1` (a drop's sweep in the
     /// step), if any.
     #[must_use]
-    pub fn cast(&self, templates: &[LeafTemplate], p0: DVec3, p1: DVec3) -> Option<(f64, DVec3, Target)> {
+    pub fn cast(
+        &self,
+        templates: &[LeafTemplate],
+        p0: DVec3,
+        p1: DVec3,
+    ) -> Option<(f64, DVec3, Target)> {
         let query = aabb_of([p0, p1], self.pad);
         let leaves = self.leaf_now.len();
         let mut best: Option<(f64, DVec3, Target)> = None;
@@ -377,7 +381,10 @@ mod tests {
         // Down through the diagonal a-c.
         let p0 = DVec3::new(0.5, 0.5, 1.0);
         let p1 = DVec3::new(0.5, 0.5, -1.0);
-        let hits = [segment_triangle(p0, p1, [a, b, c]), segment_triangle(p0, p1, [a, c, d])];
+        let hits = [
+            segment_triangle(p0, p1, [a, b, c]),
+            segment_triangle(p0, p1, [a, c, d]),
+        ];
         assert!(hits.iter().any(Option::is_some));
         let (t, w) = hits.iter().flatten().next().unwrap();
         assert!((t - 0.5).abs() < 1e-15);

@@ -279,15 +279,17 @@ impl RainParams {
             drag::MIN_DIAMETER * 1e3,
             drag::MAX_DIAMETER * 1e3
         );
-        let in_range =
-            |v: f64| v.is_finite() && (drag::MIN_DIAMETER..=drag::MAX_DIAMETER).contains(&(v * 1e-3));
+        let in_range = |v: f64| {
+            v.is_finite() && (drag::MIN_DIAMETER..=drag::MAX_DIAMETER).contains(&(v * 1e-3))
+        };
         match self.sizes {
             DropSizes::Fixed { diameter_mm } => {
                 if !in_range(diameter_mm) {
                     return Err(bad("sizes.diameter_mm", diameter_mm.to_string(), &mm_range));
                 }
             }
-            DropSizes::MarshallPalmer { min_mm, max_mm } | DropSizes::Uniform { min_mm, max_mm } => {
+            DropSizes::MarshallPalmer { min_mm, max_mm }
+            | DropSizes::Uniform { min_mm, max_mm } => {
                 if !in_range(min_mm) {
                     return Err(bad("sizes.min_mm", min_mm.to_string(), &mm_range));
                 }
@@ -304,7 +306,11 @@ impl RainParams {
             }
         }
         if self.wind.iter().any(|w| !w.is_finite()) {
-            return Err(bad("wind", format!("{:?}", self.wind), "three finite speeds, m/s"));
+            return Err(bad(
+                "wind",
+                format!("{:?}", self.wind),
+                "three finite speeds, m/s",
+            ));
         }
         if self.wind.iter().any(|w| w.abs() > 100.0) {
             return Err(bad(
@@ -315,7 +321,11 @@ impl RainParams {
         }
         nonneg("gust", self.gust)?;
         if !(self.height.is_finite() && self.height > 0.0 && self.height <= 1000.0) {
-            return Err(bad("height", self.height.to_string(), "a height in (0, 1000] m"));
+            return Err(bad(
+                "height",
+                self.height.to_string(),
+                "a height in (0, 1000] m",
+            ));
         }
         nonneg("margin", self.margin)?;
         if let Some(a) = &self.area {
@@ -331,7 +341,11 @@ impl RainParams {
             }
         }
         if !(self.shutter.is_finite() && self.shutter >= 0.0 && self.shutter <= 1.0) {
-            return Err(bad("shutter", self.shutter.to_string(), "a time in [0, 1] s"));
+            return Err(bad(
+                "shutter",
+                self.shutter.to_string(),
+                "a time in [0, 1] s",
+            ));
         }
         if !(0.0..=1.0).contains(&self.impact_loss) {
             return Err(bad(
@@ -342,7 +356,11 @@ impl RainParams {
         }
         for (i, d) in self.drops.iter().enumerate() {
             if !(d.time.is_finite() && d.time >= 0.0) {
-                return Err(bad(&format!("drops[{i}].time"), d.time.to_string(), "a time >= 0 s"));
+                return Err(bad(
+                    &format!("drops[{i}].time"),
+                    d.time.to_string(),
+                    "a time >= 0 s",
+                ));
             }
             if d.position.iter().any(|x| !x.is_finite()) {
                 return Err(bad(
@@ -661,9 +679,7 @@ impl Rain {
     fn sample_diameter(&mut self, r: f64) -> f64 {
         match self.params.sizes {
             DropSizes::Fixed { diameter_mm } => diameter_mm * 1e-3,
-            DropSizes::Uniform { min_mm, max_mm } => {
-                self.rng.random_range(min_mm..=max_mm) * 1e-3
-            }
+            DropSizes::Uniform { min_mm, max_mm } => self.rng.random_range(min_mm..=max_mm) * 1e-3,
             DropSizes::MarshallPalmer { min_mm, max_mm } => {
                 let lambda = marshall_palmer_lambda(r);
                 let vmax = drag::terminal_velocity(max_mm * 1e-3);
@@ -879,7 +895,11 @@ mod tests {
             den += f;
         }
         let expected = num / den * 1e-3;
-        eprintln!("mean diameter {:.5} mm, expected {:.5} mm", mean * 1e3, expected * 1e3);
+        eprintln!(
+            "mean diameter {:.5} mm, expected {:.5} mm",
+            mean * 1e3,
+            expected * 1e3
+        );
         assert!((mean / expected - 1.0).abs() < 0.005);
     }
 }

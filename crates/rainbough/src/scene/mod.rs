@@ -627,9 +627,9 @@ impl Scene {
                 other => bad(name, String::new(), &other.to_string()),
             })?;
         }
-        self.rain.validate().map_err(|e| {
-            bad(&format!("rain.{}", e.field), e.value.clone(), &e.expected)
-        })?;
+        self.rain
+            .validate()
+            .map_err(|e| bad(&format!("rain.{}", e.field), e.value.clone(), &e.expected))?;
         if self.leaf_count() > MAX_LEAVES {
             return Err(bad(
                 "leaves[].count",
