@@ -131,6 +131,7 @@ enum BenchCommand {
 }
 
 #[derive(Args, Debug)]
+#[command(allow_negative_numbers = true)]
 struct TerminalBench {
     /// Drop diameter, mm (0.1 to 8).
     #[arg(long)]
@@ -144,6 +145,7 @@ struct TerminalBench {
 }
 
 #[derive(Args, Debug)]
+#[command(allow_negative_numbers = true)]
 struct RainBench {
     /// Drops kept in the air.
     #[arg(long, default_value_t = 10_000)]
@@ -345,7 +347,9 @@ fn bench_terminal(args: &TerminalBench) -> Result<(), Failure> {
         )))
         .into());
     }
-    let r = terminal_velocity(args.diameter_mm * 1e-3, args.dt);
+    let mut r = terminal_velocity(args.diameter_mm * 1e-3, args.dt);
+    // Report the diameter as given, not as it round-trips through metres.
+    r.diameter_mm = args.diameter_mm;
     out!(
         "drop of {} mm falling from rest in still air",
         r.diameter_mm

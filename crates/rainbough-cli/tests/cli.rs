@@ -129,3 +129,63 @@ fn help_lists_the_commands() {
         assert!(text.contains(word), "help lacks {word}");
     }
 }
+
+#[test]
+fn bench_terminal_velocity_json_matches_gunn_kinzer() {
+    // Gunn and Kinzer (1949): 2 mm falls at 6.49 m/s; within 3 %.
+    let out = rainbough(&[
+        "bench",
+        "terminal-velocity",
+        "--diameter-mm",
+        "2",
+        "--json",
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v = last_json(&out);
+    assert_eq!(v["diameter_mm"], 2.0);
+    assert_eq!(v["reference_m_s"], 6.49);
+    let measured = v["terminal_velocity_m_s"].as_f64().unwrap();
+    let rel = v["rel_error"].as_f64().unwrap();
+    eprintln!("2 mm: {measured} m/s, {:+.3} %", rel * 100.0);
+    assert!((measured / 6.49 - 1.0 - rel).abs() < 1e-12);
+    assert!(rel.abs() < 0.03);
+    let out = rainbough(&["bench", "terminal-velocity", "--diameter-mm", "-1"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--diameter-mm -1"));
+}
+
+#[test]
+fn run_gives_the_same_summary_bytes_on_one_and_two_threads() {
+    let dir = std::env::temp_dir().join(format!("rainbough-cli-threads-{}", std::process::id()));
+    let mut bytes = Vec::new();
+    for threads in ["1", "2"] {
+        let out_dir = dir.join(threads);
+        let out = rainbough(&[
+            "run",
+            "--duration",
+            "0.5",
+            "--seed",
+            "7",
+            "--threads",
+            threads,
+            "--quiet",
+            "--out",
+            out_dir.to_str().unwrap(),
+        ]);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let summary = std::fs::read(out_dir.join("summary.json")).unwrap();
+        let v: serde_json::Value = serde_json::from_slice(&summary).unwrap();
+        for key in ["spawned", "in_air", "on_leaves", "hanging", "splashed", "fallen"] {
+            assert!(v["ledger"][key].is_number(), "ledger.{key}");
+        }
+        for key in ["spawned", "landed", "splashed", "fallen", "impacts"] {
+            assert!(v["events"][key].is_u64(), "events.{key}");
+        }
+        assert!(v["events"]["spawned"].as_u64().unwrap() > 0);
+        bytes.push(summary);
+    }
+    assert!(bytes[0] == bytes[1], "summary.json differs between 1 and 2 threads");
+    let out = rainbough(&["run", "--threads", "0", "--quiet"]);
+    assert_eq!(out.status.code(), Some(2));
+    let _ = std::fs::remove_dir_all(&dir);
+}
