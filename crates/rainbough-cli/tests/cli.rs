@@ -133,14 +133,12 @@ fn help_lists_the_commands() {
 #[test]
 fn bench_terminal_velocity_json_matches_gunn_kinzer() {
     // Gunn and Kinzer (1949): 2 mm falls at 6.49 m/s; within 3 %.
-    let out = rainbough(&[
-        "bench",
-        "terminal-velocity",
-        "--diameter-mm",
-        "2",
-        "--json",
-    ]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = rainbough(&["bench", "terminal-velocity", "--diameter-mm", "2", "--json"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let v = last_json(&out);
     assert_eq!(v["diameter_mm"], 2.0);
     assert_eq!(v["reference_m_s"], 6.49);
@@ -172,10 +170,21 @@ fn run_gives_the_same_summary_bytes_on_one_and_two_threads() {
             "--out",
             out_dir.to_str().unwrap(),
         ]);
-        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
         let summary = std::fs::read(out_dir.join("summary.json")).unwrap();
         let v: serde_json::Value = serde_json::from_slice(&summary).unwrap();
-        for key in ["spawned", "in_air", "on_leaves", "hanging", "splashed", "fallen"] {
+        for key in [
+            "spawned",
+            "in_air",
+            "on_leaves",
+            "hanging",
+            "splashed",
+            "fallen",
+        ] {
             assert!(v["ledger"][key].is_number(), "ledger.{key}");
         }
         for key in ["spawned", "landed", "splashed", "fallen", "impacts"] {
@@ -184,7 +193,10 @@ fn run_gives_the_same_summary_bytes_on_one_and_two_threads() {
         assert!(v["events"]["spawned"].as_u64().unwrap() > 0);
         bytes.push(summary);
     }
-    assert!(bytes[0] == bytes[1], "summary.json differs between 1 and 2 threads");
+    assert!(
+        bytes[0] == bytes[1],
+        "summary.json differs between 1 and 2 threads"
+    );
     let out = rainbough(&["run", "--threads", "0", "--quiet"]);
     assert_eq!(out.status.code(), Some(2));
     let _ = std::fs::remove_dir_all(&dir);
