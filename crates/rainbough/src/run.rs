@@ -56,6 +56,21 @@ pub struct FrameRecord {
     pub ledger: WaterLedger,
 }
 
+/// The water a leaf caught and holds, at the end of a run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LeafWaterRecord {
+    /// Drops that landed on it.
+    pub caught: u64,
+    /// Drops on it now, hanging ones included.
+    pub drops: usize,
+    /// Volume on it now (not hanging), m^3.
+    pub on_leaf: f64,
+    /// Volume hanging from its edge now, m^3.
+    pub hanging: f64,
+    /// Cells of its grid that water has wetted (its wet trace).
+    pub wet_cells: usize,
+}
+
 /// What `summary.json` holds.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RunSummary {
@@ -76,6 +91,10 @@ pub struct RunSummary {
     pub ledger_max_residual: f64,
     /// Counts of drops and events.
     pub events: WaterEvents,
+    /// The largest mass that hung from a leaf edge, kg.
+    pub largest_hanging_mass_kg: f64,
+    /// Per leaf, the water it caught and holds at the end.
+    pub leaf_water: Vec<LeafWaterRecord>,
     /// Frames simulated.
     pub frames: u64,
     /// Simulated time, s.
@@ -185,6 +204,19 @@ pub fn run(
             .map(|r| r.ledger.relative_residual().abs())
             .fold(0.0, f64::max),
         events: world.events,
+        largest_hanging_mass_kg: world.largest_hanging_mass,
+        leaf_water: world
+            .water
+            .iter()
+            .zip(&world.caught)
+            .map(|(w, c)| LeafWaterRecord {
+                caught: *c,
+                drops: w.drops.len(),
+                on_leaf: w.volume_on_leaf(),
+                hanging: w.volume_hanging(),
+                wet_cells: w.traced_cells(),
+            })
+            .collect(),
         frames: world.frame,
         sim_time: world.time(),
         rest_speed_m_s: REST_SPEED,

@@ -17,7 +17,9 @@ use crate::scene::{BranchSource, ResolvedModel, Scene, SceneError};
 use crate::skeleton::procedural::tube_mesh;
 use crate::skeleton::skin::{Skin, ring_motions};
 use crate::skeleton::{Skeleton, SkeletonError, extract};
-use crate::water::{LandedDrop, WATER_DENSITY, WaterEvents, WaterLedger, weight_wrench};
+use crate::water::leaf::{LeafMotion, LeafWater, Released};
+use crate::water::{WATER_DENSITY, WaterEvents, WaterLedger};
+use glam::DVec2;
 
 /// Errors of building or stepping a world.
 #[derive(Debug, thiserror::Error)]
@@ -172,8 +174,12 @@ pub struct World {
     pub timings: StageTimings,
     /// The rain and the drops in the air.
     pub rain: Rain,
-    /// Drops that have landed on leaves.
-    pub landed: Vec<LandedDrop>,
+    /// The water on each leaf.
+    pub water: Vec<LeafWater>,
+    /// Drops each leaf has caught.
+    pub caught: Vec<u64>,
+    /// The largest mass that has hung from a leaf edge, kg.
+    pub largest_hanging_mass: f64,
     /// Where the water is.
     pub ledger: WaterLedger,
     /// Counts of drops and events.
@@ -187,6 +193,9 @@ pub struct World {
     /// follows.
     bark_influences: Vec<[(RingId, f64); 2]>,
     gravity: DVec3,
+    /// Each leaf's frame-origin velocity, angular velocity and their
+    /// filtered rates at the last step it carried water, world axes.
+    leaf_motion_prev: Vec<Option<(DVec3, DVec3, DVec3, DVec3)>>,
     pokes_done: Vec<bool>,
 }
 
@@ -371,7 +380,10 @@ impl World {
         }
         Ok(Self {
             rain,
-            landed: Vec::new(),
+            water: vec![LeafWater::default(); leaves.len()],
+            caught: vec![0; leaves.len()],
+            largest_hanging_mass: 0.0,
+            leaf_motion_prev: vec![None; leaves.len()],
             ledger: WaterLedger::default(),
             events: WaterEvents::default(),
             last_impacts: Vec::new(),
@@ -426,12 +438,15 @@ impl World {
     ///    (two-level bounding volume hierarchy, [`crate::collide`]);
     /// 3. impacts: each hit hands the drop's momentum (physical) or energy
     ///    (paper) to the rod nodes under it ([`crate::collide::impact`]);
-    ///    a drop on a leaf lands there, one on wood splashes off; drops
-    ///    below the scene have fallen; scripted pokes are applied;
-    /// 4. leaf water: landed drops stay where they landed (flow, merging
-    ///    and dripping are not built yet);
-    /// 5. forces on rods: gravity (inside the integrator) and the weight of
-    ///    the water on each leaf at its points;
+    ///    a drop on a leaf lands on its grid at the hit point (merging with
+    ///    a drop it touches), one on wood splashes off; drops below the
+    ///    scene have fallen; scripted pokes are applied;
+    /// 4. leaf water ([`crate::water::leaf`]): drops rest, run, leave wet
+    ///    traces, merge, hang at the edge and drip or are shed, in the
+    ///    leaf's moving frame; drops that leave fall as rain again;
+    /// 5. forces on rods: gravity (inside the integrator), and what the
+    ///    water on each leaf puts on it (the pressure model's forces and
+    ///    the hanging weight) as a force and moment on its nodes;
     /// 6. integrate the rods; move the leaf frames and re-skin the bark to
     ///    the new pose and refit the collision tree.
     pub fn step(&mut self, dt: f64) -> Result<(), WorldError> {
@@ -473,16 +488,14 @@ impl World {
                 None => ImpactTransfer::default(),
             };
             let leaf = match hit.target {
-                Target::Leaf { leaf, local, uv } => {
-                    self.landed.push(LandedDrop {
-                        leaf,
-                        local,
-                        uv,
-                        volume,
-                        time: now,
-                    });
-                    self.ledger.on_leaves += volume;
+                Target::Leaf { leaf, uv, .. } => {
+                    let template = &self.templates[self.leaves[leaf].template];
+                    let p = &template.params;
+                    let q = DVec2::new(uv[0] * p.length, (uv[1] - 0.5) * p.width);
+                    self.events.merges +=
+                        self.water[leaf].land(template, &self.scene.water, q, volume, now);
                     self.events.landed += 1;
+                    self.caught[leaf] += 1;
                     Some(leaf)
                 }
                 Target::Bark { .. } => {
@@ -511,9 +524,6 @@ impl World {
             }
         }
         self.rain.drops.retain(|i| !gone[i]);
-        self.ledger.in_air = (0..self.rain.drops.len())
-            .map(|i| self.rain.drops.volume(i))
-            .sum();
         for (i, poke) in self.scene.simulation.pokes.iter().enumerate() {
             if !self.pokes_done[i] && poke.time <= now + 0.5 * dt {
                 let leaf = &self.leaves[poke.leaf];
@@ -526,25 +536,107 @@ impl World {
             }
         }
         let t3 = Instant::now();
-        // 4. Leaf water: nothing moves yet.
-        let t4 = Instant::now();
-        // 5. Forces: the weight of the water on each leaf.
-        if !self.landed.is_empty() {
-            let mut per_leaf: Vec<Vec<(DVec3, f64)>> = vec![Vec::new(); self.leaves.len()];
-            let frames: Vec<_> = self.leaves.iter().map(|l| l.frame(&self.rods)).collect();
-            for d in &self.landed {
-                per_leaf[d.leaf].push((frames[d.leaf].transform_point(d.local), d.mass()));
+        // 4. Leaf water.
+        let mut released = Vec::new();
+        let mut motions = vec![LeafMotion::default(); self.leaves.len()];
+        for k in 0..self.leaves.len() {
+            if self.water[k].drops.is_empty() {
+                self.leaf_motion_prev[k] = None;
+                continue;
             }
-            for (k, drops) in per_leaf.iter().enumerate() {
-                if drops.is_empty() {
-                    continue;
+            let frame = self.leaves[k].frame(&self.rods);
+            let inverse = frame.rotation.inverse();
+            let nodes = self.leaf_patch_nodes(k)?;
+            let Some(patch) = RigidPatch::new(&self.rods, &nodes)? else {
+                continue;
+            };
+            let (c, v, w) = patch.rigid_motion(&self.rods);
+            let v_origin = v + w.cross(frame.origin - c);
+            // Drops feel the leaf's acceleration averaged over their
+            // response time: a first-order filter of the step's finite
+            // difference, in world axes.
+            let tau = self.scene.water.response_time;
+            let (a, alpha) = match self.leaf_motion_prev[k] {
+                Some((v0, w0, a0, al0)) => {
+                    let s = dt / (tau + dt);
+                    (
+                        a0 + ((v_origin - v0) / dt - a0) * s,
+                        al0 + ((w - w0) / dt - al0) * s,
+                    )
                 }
-                let (force, moment) = weight_wrench(drops, self.gravity);
-                let nodes = self.leaf_patch_nodes(k)?;
-                if let Some(patch) = RigidPatch::new(&self.rods, &nodes)? {
-                    for (n, f) in patch.wrench_shares(force, moment) {
-                        self.rods.apply_force(&[(n, 1.0)], f)?;
-                    }
+                None => (DVec3::ZERO, DVec3::ZERO),
+            };
+            let motion = LeafMotion {
+                acceleration: inverse * a,
+                angular_velocity: inverse * w,
+                angular_acceleration: inverse * alpha,
+            };
+            self.leaf_motion_prev[k] = Some((v_origin, w, a, alpha));
+            motions[k] = motion;
+            let template = &self.templates[self.leaves[k].template];
+            let mut out: Vec<Released> = Vec::new();
+            let counts = self.water[k].step(
+                template,
+                &self.scene.water,
+                self.model.retention,
+                inverse * self.gravity,
+                &motion,
+                dt,
+                now,
+                &mut out,
+            );
+            self.events.merges += counts.merges;
+            self.events.drips += counts.drips;
+            self.events.shed += counts.shed;
+            self.largest_hanging_mass = self
+                .largest_hanging_mass
+                .max(self.water[k].largest_hanging_mass());
+            for r in out {
+                let point = frame.transform_point(r.local);
+                let velocity = patch.velocity_at(&self.rods, point);
+                // Start just clear of the leaf, along the pull, so that the
+                // first sweep does not find the leaf it left.
+                let radius = 0.5 * (6.0 * r.volume / std::f64::consts::PI).cbrt();
+                let pull = (self.gravity - frame.rotation * motion.acceleration_at(r.local))
+                    .normalize_or(self.gravity.normalize_or(-DVec3::Z));
+                released.push((point + pull * (radius + 1e-4), velocity, r.volume));
+            }
+        }
+        for (p, v, volume) in released {
+            self.rain.release(p, v, volume);
+        }
+        self.ledger.in_air = (0..self.rain.drops.len())
+            .map(|i| self.rain.drops.volume(i))
+            .sum();
+        self.ledger.on_leaves = self.water.iter().map(LeafWater::volume_on_leaf).sum();
+        self.ledger.hanging = self.water.iter().map(LeafWater::volume_hanging).sum();
+        let t4 = Instant::now();
+        // 5. Forces: the water on each leaf pushes and pulls on it.
+        for k in 0..self.leaves.len() {
+            if self.water[k].drops.is_empty() {
+                continue;
+            }
+            let frame = self.leaves[k].frame(&self.rods);
+            let inverse = frame.rotation.inverse();
+            let template = &self.templates[self.leaves[k].template];
+            let forces = self.water[k].forces(
+                template,
+                &self.scene.water,
+                self.model.pressure,
+                self.model.retention,
+                inverse * self.gravity,
+                &motions[k],
+            );
+            let (mut force, mut moment) = (DVec3::ZERO, DVec3::ZERO);
+            for (p, f) in forces {
+                let (p, f) = (frame.transform_point(p), frame.rotation * f);
+                force += f;
+                moment += p.cross(f);
+            }
+            let nodes = self.leaf_patch_nodes(k)?;
+            if let Some(patch) = RigidPatch::new(&self.rods, &nodes)? {
+                for (n, f) in patch.wrench_shares(force, moment) {
+                    self.rods.apply_force(&[(n, 1.0)], f)?;
                 }
             }
         }

@@ -112,20 +112,28 @@ impl RigidPatch {
         self.arms.iter().map(|r| dv + dw.cross(*r)).collect()
     }
 
-    /// The velocity of the patch at `point` as a rigid body, m/s (the
-    /// mass-weighted fit of its nodes' velocities).
+    /// The rigid motion of the patch: its centre of mass, the velocity
+    /// there and the angular velocity (the momentum-preserving fit of its
+    /// nodes' velocities).
     #[must_use]
-    pub fn velocity_at(&self, system: &RodSystem, point: DVec3) -> DVec3 {
+    pub fn rigid_motion(&self, system: &RodSystem) -> (DVec3, DVec3, DVec3) {
         let v = |i: usize| system.velocities()[self.nodes[i].0 as usize];
         let momentum: DVec3 = (0..self.nodes.len()).map(|i| self.masses[i] * v(i)).sum();
         let linear = momentum / self.total_mass;
         let Some(inv) = self.inverse_inertia else {
-            return linear;
+            return (self.centre, linear, DVec3::ZERO);
         };
         let angular: DVec3 = (0..self.nodes.len())
             .map(|i| self.masses[i] * self.arms[i].cross(v(i) - linear))
             .sum();
-        linear + (inv * angular).cross(point - self.centre)
+        (self.centre, linear, inv * angular)
+    }
+
+    /// The velocity of the patch at `point` as a rigid body, m/s.
+    #[must_use]
+    pub fn velocity_at(&self, system: &RodSystem, point: DVec3) -> DVec3 {
+        let (c, v, w) = self.rigid_motion(system);
+        v + w.cross(point - c)
     }
 
     /// The node shares of a force (or impulse) `f` at `point`: same net

@@ -146,7 +146,7 @@ pub struct RainParams {
     /// What the normal curve shapes (default: the preset's; physical:
     /// rain-rate, paper: drop-count).
     pub schedule: Option<Schedule>,
-    /// Peak rain rate, mm/h (default: 20, heavy rain). Also sets the
+    /// Peak rain rate, mm/h (default: 40, a downpour). Also sets the
     /// Marshall-Palmer slope under the drop-count schedule.
     pub peak_rain_rate_mm_h: f64,
     /// Peak drops per second over the spawn area, for the drop-count
@@ -191,7 +191,7 @@ impl Default for RainParams {
         Self {
             enabled: true,
             schedule: None,
-            peak_rain_rate_mm_h: 20.0,
+            peak_rain_rate_mm_h: 40.0,
             peak_drops_per_s: 200.0,
             peak_time: 5.0,
             spread: 5.0,
@@ -698,6 +698,13 @@ impl Rain {
         }
     }
 
+    /// Adds a falling drop of volume `volume` (a drop leaving a leaf).
+    pub fn release(&mut self, position: DVec3, velocity: DVec3, volume: f64) {
+        let d = (6.0 * volume / std::f64::consts::PI).cbrt();
+        let k = self.drag_of(d);
+        self.drops.push(position, velocity, d, k);
+    }
+
     fn drag_of(&self, d: f64) -> f64 {
         match self.drag_model {
             DragModel::Terminal => drag::drag_coefficient(d),
@@ -836,6 +843,7 @@ mod tests {
         // 1 m^2 for 20 s: the water spawned is R A t within the Poisson
         // noise of a few thousand drops (3 sigma).
         let params = RainParams {
+            peak_rain_rate_mm_h: 20.0,
             spread: 1e6,
             perturbation: 0.0,
             ..RainParams::default()

@@ -18,6 +18,7 @@ use crate::rain::{DragModel, RainParams, Schedule};
 use crate::rod::{DampingModel, Integrator, RodMaterial};
 use crate::skeleton::SkeletonParams;
 use crate::skeleton::procedural::{PetiolePlacement, ProceduralBranch};
+use crate::water::leaf::WaterParams;
 
 /// Most leaves a scene may have.
 pub const MAX_LEAVES: usize = 100_000;
@@ -346,6 +347,8 @@ pub struct Scene {
     pub leaves: Vec<LeafParams>,
     /// Rain.
     pub rain: RainParams,
+    /// Water on leaves.
+    pub water: WaterParams,
     /// Simulation settings.
     pub simulation: SimulationSection,
     /// Camera.
@@ -385,6 +388,7 @@ impl Default for Scene {
             petiole: default_petiole_material(),
             leaves: vec![LeafParams::default()],
             rain: RainParams::default(),
+            water: WaterParams::default(),
             simulation: SimulationSection::default(),
             camera: CameraSection::default(),
             lights: vec![Light {
@@ -630,6 +634,9 @@ impl Scene {
         self.rain
             .validate()
             .map_err(|e| bad(&format!("rain.{}", e.field), e.value.clone(), &e.expected))?;
+        self.water
+            .validate()
+            .map_err(|e| bad(&format!("water.{}", e.field), e.value.clone(), &e.expected))?;
         if self.leaf_count() > MAX_LEAVES {
             return Err(bad(
                 "leaves[].count",
@@ -736,9 +743,9 @@ impl Scene {
         Ok(())
     }
 
-    /// Estimated peak memory, bytes: leaf textures per kind, the water grid
-    /// per leaf as if every cell were wet (an upper bound: grids are
-    /// allocated as water arrives), meshes and rods.
+    /// Estimated peak memory, bytes: leaf textures per kind, meshes and
+    /// rods, and the wet traces of each leaf (allocated in tiles where
+    /// water has been) as if a twentieth of every leaf's cells were wet.
     #[must_use]
     pub fn memory_estimate(&self) -> u64 {
         let mut total: u64 = 0;
@@ -746,8 +753,8 @@ impl Scene {
             let n = k.resolution as u64;
             // Four texture layers shared by the kind, 13 bytes a texel.
             total += n * n * 13;
-            // Water height and wetness per cell (8 bytes), per leaf.
-            total += k.count as u64 * n * n * 8;
+            // Wet traces: 8 bytes a cell, on a twentieth of each leaf.
+            total += k.count as u64 * n * n * 8 / 20;
             let verts = ((k.mesh_rows + 1) * (k.mesh_cols + 1)) as u64;
             total += k.count as u64 * (verts * 48 + 3 * 2000);
         }

@@ -1,40 +1,21 @@
-//! Water that has reached the branch system, and the ledger that accounts
-//! for every drop of it (SPEC.md section 6, water ledger).
+//! Water that has reached the branch system (SPEC.md section 6), and the
+//! ledger that accounts for every drop of it.
 //!
-//! A drop that hits a leaf lands on the leaf's grid at the hit point and
-//! stays there as [`LandedDrop`]; its weight loads the leaf at that point.
-//! A drop that hits wood splashes off. The [`WaterLedger`] keeps the
-//! volumes: spawned = in the air + on leaves + hanging + splashed off wood +
-//! fallen below the scene, to rounding, at every step.
+//! A drop that hits a leaf lands on the leaf's grid at the hit point
+//! ([`leaf::LeafWater`]); there it rests, runs, merges, hangs and drips
+//! ([`leaf`]), with the shape of [`mod@drop`]. A drop that hits wood splashes
+//! off. The [`WaterLedger`] keeps the volumes: spawned = in the air + on
+//! leaves + hanging + splashed off wood + fallen below the scene, to
+//! rounding, at every step.
+
+pub mod drop;
+pub mod leaf;
 
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
 /// Density of water at 20 C, kg/m^3.
 pub const WATER_DENSITY: f64 = 998.2;
-
-/// A drop resting where it landed on a leaf.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct LandedDrop {
-    /// The leaf.
-    pub leaf: usize,
-    /// Where, in the leaf's frame, m.
-    pub local: DVec3,
-    /// Texture coordinates, in [0, 1]^2.
-    pub uv: [f64; 2],
-    /// Volume, m^3.
-    pub volume: f64,
-    /// When it landed, s.
-    pub time: f64,
-}
-
-impl LandedDrop {
-    /// Mass, kg.
-    #[must_use]
-    pub fn mass(&self) -> f64 {
-        WATER_DENSITY * self.volume
-    }
-}
 
 /// Where the water is, by volume, m^3.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -84,6 +65,8 @@ pub struct WaterEvents {
     pub merges: u64,
     /// Hanging drops that let go.
     pub drips: u64,
+    /// Drops the leaf's motion pulled off.
+    pub shed: u64,
 }
 
 /// The weight of the water on one leaf as a force and its point: the
