@@ -477,6 +477,9 @@ fn load_scene(args: &SceneArgs) -> Result<(Scene, String), Failure> {
 fn validate(args: &ValidateArgs) -> Result<(), Failure> {
     let (scene, origin) = load_scene(&args.scene)?;
     let world = World::build(&scene, &origin).map_err(anyhow::Error::from)?;
+    for w in &world.warnings {
+        eprintln!("warning: {origin}: {w}");
+    }
     let c = world.counts();
     let model = &world.model;
     out!("{origin}: valid");
