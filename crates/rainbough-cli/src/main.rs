@@ -13,6 +13,7 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 use rainbough::bench::rain::{rain_scaling, terminal_velocity};
 use rainbough::bench::rod::{CantileverConfig, CantileverMode, CantileverResult, run_cantilever};
 use rainbough::mesh::{MeshImport, Unit, UpAxis};
+use rainbough::render::pov::Quality;
 use rainbough::rod::{DampingModel, Integrator, RodError};
 use rainbough::run::{RunError, RunOptions};
 use rainbough::scene::{BranchSource, MeshBranch, STARTER, Scene, SceneError, builtin};
@@ -35,6 +36,9 @@ enum Command {
     /// Check a scene and print what it builds (rods, rings, nodes, springs,
     /// leaves, mesh vertices and facets, grid sizes, memory).
     Validate(ValidateArgs),
+    /// Render the POV-Ray scenes of a run into frames/ (resuming where an
+    /// earlier render stopped) and make rain.mp4 and rain.gif.
+    Render(RenderArgs),
     /// Write a commented starter scene.
     Init(InitArgs),
     /// List the built-in scenes.
@@ -93,9 +97,72 @@ struct RunArgs {
     /// Results do not depend on it.
     #[arg(long)]
     threads: Option<usize>,
+    /// How to turn the frames into pictures: write a POV-Ray scene per
+    /// frame (pov/) and render it with POV-Ray into frames/, or nothing.
+    /// The fast preview renderer is not built yet.
+    #[arg(long, value_enum, default_value_t = RenderArg::None)]
+    render: RenderArg,
+    #[command(flatten)]
+    pictures: PictureArgs,
     /// No progress bar.
     #[arg(long, short)]
     quiet: bool,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum RenderArg {
+    None,
+    Povray,
+    Preview,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum QualityArg {
+    Draft,
+    Final,
+}
+
+/// How frames are rendered and turned into video.
+#[derive(Args, Debug)]
+struct PictureArgs {
+    /// Image width in pixels [default: the scene's camera, 800].
+    #[arg(long)]
+    width: Option<u32>,
+    /// Image height in pixels [default: the scene's camera, 600].
+    #[arg(long)]
+    height: Option<u32>,
+    /// POV-Ray quality: draft (no photons, no anti-aliasing) or final
+    /// (photons for the drops' caustics, anti-aliasing).
+    #[arg(long, value_enum, default_value_t = QualityArg::Draft)]
+    quality: QualityArg,
+    /// POV-Ray processes at once [default: one per core].
+    #[arg(long)]
+    jobs: Option<usize>,
+    /// Do not make rain.mp4 and rain.gif from the frames.
+    #[arg(long)]
+    no_video: bool,
+}
+
+#[derive(Args, Debug)]
+struct RenderArgs {
+    /// The output folder of a run made with `--render povray` (its pov/).
+    out: PathBuf,
+    /// The renderer.
+    #[arg(long, value_enum, default_value_t = EngineArg::Povray)]
+    engine: EngineArg,
+    /// Frames per second of the video [default: 30].
+    #[arg(long, default_value_t = 30.0)]
+    fps: f64,
+    #[command(flatten)]
+    pictures: PictureArgs,
+    /// No progress bar.
+    #[arg(long, short)]
+    quiet: bool,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum EngineArg {
+    Povray,
 }
 
 #[derive(Args, Debug)]
@@ -247,6 +314,10 @@ impl From<anyhow::Error> for Failure {
                 || e.downcast_ref::<WorldError>().is_some_and(WorldError::is_bad_input)
                 || matches!(e.downcast_ref::<RunError>(), Some(RunError::World(w)) if w.is_bad_input())
                 || e.downcast_ref::<BadInput>().is_some()
+                || matches!(
+                    e.downcast_ref::<rainbough::render::tools::ToolError>(),
+                    Some(rainbough::render::tools::ToolError::Missing { .. })
+                )
         });
         Self {
             code: if bad_input { 2 } else { 1 },
@@ -299,6 +370,7 @@ fn run(cli: Cli) -> Result<(), Failure> {
         Command::Run(args) => run_scene(&args),
         Command::Validate(args) => validate(&args),
         Command::Init(args) => init(&args),
+        Command::Render(args) => render(&args),
         Command::Scenes => {
             for (name, about) in builtin::BUILTIN {
                 out!("{name:<12} {about}");
@@ -573,10 +645,30 @@ fn run_scene(args: &RunArgs) -> Result<(), Failure> {
         )))
         .into());
     }
+    if args.render == RenderArg::Preview {
+        return Err(anyhow::Error::new(BadInput(
+            "--render preview: the preview renderer is not built yet; use --render povray (needs POV-Ray: apt-get install povray)".into(),
+        ))
+        .into());
+    }
+    // An output folder that cannot be written is an error before the run.
+    std::fs::create_dir_all(&out_dir)
+        .and_then(|()| {
+            let probe = out_dir.join(".rainbough-write-test");
+            std::fs::write(&probe, b"")?;
+            std::fs::remove_file(&probe)
+        })
+        .map_err(|e| {
+            anyhow::Error::new(BadInput(format!(
+                "output folder {} cannot be written: {e}",
+                out_dir.display()
+            )))
+        })?;
     rainbough::run::clear_frames(&out_dir).map_err(anyhow::Error::from)?;
     let options = RunOptions {
         out_dir: out_dir.clone(),
         obj_every: scene.output.obj_every,
+        pov: args.render == RenderArg::Povray,
     };
     let total = world.frame_count();
     let bar = if args.quiet || !std::io::IsTerminal::is_terminal(&std::io::stderr()) {
@@ -636,6 +728,126 @@ fn run_scene(args: &RunArgs) -> Result<(), Failure> {
             "wrote {}/summary.json, timings.json and frames/",
             out_dir.display()
         );
+    }
+    if args.render == RenderArg::Povray {
+        let (w, h) = (
+            args.pictures.width.unwrap_or(scene.camera.width),
+            args.pictures.height.unwrap_or(scene.camera.height),
+        );
+        render_and_video(
+            &out_dir,
+            &args.pictures,
+            w,
+            h,
+            scene.simulation.frame_rate,
+            args.quiet,
+        )?;
+    }
+    Ok(())
+}
+
+fn render(args: &RenderArgs) -> Result<(), Failure> {
+    if !args.out.join("pov").is_dir() {
+        return Err(anyhow::Error::new(BadInput(format!(
+            "{} has no pov/ folder: make one with `rainbough run --render povray --out {}`",
+            args.out.display(),
+            args.out.display()
+        )))
+        .into());
+    }
+    if !(args.fps.is_finite() && args.fps > 0.0) {
+        return Err(anyhow::Error::new(BadInput(format!(
+            "--fps {}: expected a rate > 0",
+            args.fps
+        )))
+        .into());
+    }
+    let EngineArg::Povray = args.engine;
+    let (w, h) = (
+        args.pictures.width.unwrap_or(800),
+        args.pictures.height.unwrap_or(600),
+    );
+    render_and_video(&args.out, &args.pictures, w, h, args.fps, args.quiet)
+}
+
+fn render_and_video(
+    out_dir: &std::path::Path,
+    pictures: &PictureArgs,
+    width: u32,
+    height: u32,
+    fps: f64,
+    quiet: bool,
+) -> Result<(), Failure> {
+    for (name, v) in [("--width", width), ("--height", height)] {
+        if !(16..=16384).contains(&v) {
+            return Err(anyhow::Error::new(BadInput(format!(
+                "{name} {v}: expected 16 to 16384 pixels"
+            )))
+            .into());
+        }
+    }
+    let quality = match pictures.quality {
+        QualityArg::Draft => Quality::Draft,
+        QualityArg::Final => Quality::Final,
+    };
+    let jobs = pictures
+        .jobs
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, usize::from));
+    let total = rainbough::render::pov_scenes(out_dir).len() as u64;
+    let bar = if quiet || !std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+        indicatif::ProgressBar::hidden()
+    } else {
+        let bar = indicatif::ProgressBar::new(total);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template(
+                "povray {bar:40} frame {pos}/{len}  {per_sec}  eta {eta}",
+            )
+            .expect("valid template"),
+        );
+        bar
+    };
+    let report = rainbough::render::render_frames(out_dir, jobs, width, height, quality, |d, _| {
+        bar.set_position(d as u64);
+    })
+    .map_err(anyhow::Error::from)
+    .with_context(|| {
+        format!(
+            "rendering {} (the scenes are in {}/pov/; `rainbough render {}` renders them once POV-Ray is there)",
+            out_dir.display(),
+            out_dir.display(),
+            out_dir.display()
+        )
+    })?;
+    bar.finish_and_clear();
+    for w in &report.warnings {
+        eprintln!("povray warning: {w}");
+    }
+    if !quiet {
+        eprintln!(
+            "povray: {} frames rendered at {width} x {height} ({} quality, {:.2} s per frame with {jobs} jobs), {} already there; frames in {}/frames/",
+            report.rendered,
+            quality.name(),
+            report.seconds_per_frame,
+            report.skipped,
+            out_dir.display()
+        );
+    }
+    if pictures.no_video {
+        return Ok(());
+    }
+    if !rainbough::render::tools::available("ffmpeg") {
+        eprintln!(
+            "no video: ffmpeg is not installed (on Debian or Ubuntu: apt-get install ffmpeg); the frames are in {}/frames/",
+            out_dir.display()
+        );
+        return Ok(());
+    }
+    let made = rainbough::render::tools::video(out_dir, report.first_frame.unwrap_or(0), fps)
+        .map_err(anyhow::Error::from)?;
+    if !quiet {
+        for m in made {
+            eprintln!("wrote {}", m.display());
+        }
     }
     Ok(())
 }

@@ -35,6 +35,8 @@ pub struct RunOptions {
     pub out_dir: PathBuf,
     /// Write meshes every this many frames (0: never).
     pub obj_every: usize,
+    /// Write a POV-Ray scene of every frame into `pov/`.
+    pub pov: bool,
 }
 
 /// One frame's figures.
@@ -119,26 +121,45 @@ pub struct RunTimings {
     pub frames_per_second: f64,
 }
 
-/// Removes the `frames/frame_NNNNN.obj` files an earlier run left in
-/// `out_dir`, so the folder shows only this run's frames. Other files are
-/// left alone.
+/// Removes the per-frame files an earlier run left in `out_dir`
+/// (`frames/frame_NNNNN.obj` and `.png`, `pov/frame_NNNNN.pov` and the leaf
+/// textures in `pov/tex/`), so the folder shows only this run's frames.
+/// Other files are left alone.
 pub fn clear_frames(out_dir: &std::path::Path) -> Result<(), ExportError> {
-    let dir = out_dir.join("frames");
-    let Ok(entries) = std::fs::read_dir(&dir) else {
-        return Ok(());
+    let numbered = |name: &str, prefix: &str, suffixes: &[&str]| {
+        name.strip_prefix(prefix).is_some_and(|r| {
+            suffixes.iter().any(|s| {
+                r.strip_suffix(s).is_some_and(|d| {
+                    let d = d.rsplit('_').next().unwrap_or(d);
+                    !d.is_empty() && d.bytes().all(|b| b.is_ascii_digit())
+                })
+            })
+        })
     };
-    for entry in entries.flatten() {
-        let name = entry.file_name();
-        let name = name.to_string_lossy();
-        let ours = name
-            .strip_prefix("frame_")
-            .and_then(|r| r.strip_suffix(".obj"))
-            .is_some_and(|d| !d.is_empty() && d.bytes().all(|b| b.is_ascii_digit()));
-        if ours {
-            std::fs::remove_file(entry.path()).map_err(|reason| ExportError {
-                path: entry.path().display().to_string(),
-                reason,
-            })?;
+    for (sub, prefix, suffixes) in [
+        ("frames", "frame_", &[".obj", ".png"][..]),
+        ("pov", "frame_", &[".pov"][..]),
+        ("pov/tex", "leaf_", &[".png"][..]),
+        ("pov/tex", "kind_", &["_dry.png"][..]),
+    ] {
+        let dir = out_dir.join(sub);
+        let Ok(entries) = std::fs::read_dir(&dir) else {
+            continue;
+        };
+        for entry in entries.flatten() {
+            let name = entry.file_name();
+            let name = name.to_string_lossy();
+            let ours = if prefix == "kind_" {
+                name.starts_with("kind_") && name.ends_with("_dry.png")
+            } else {
+                numbered(&name, prefix, suffixes)
+            };
+            if ours {
+                std::fs::remove_file(entry.path()).map_err(|reason| ExportError {
+                    path: entry.path().display().to_string(),
+                    reason,
+                })?;
+            }
         }
     }
     Ok(())
@@ -157,6 +178,10 @@ pub fn run(
     let start = Instant::now();
     let mut sim_wall = 0.0;
     let frames_dir = options.out_dir.join("frames");
+    if options.pov {
+        // Frame 0: the rest pose before the first step.
+        crate::render::pov::write_frame(world, &options.out_dir.join("pov"))?;
+    }
     for _ in 0..total {
         let t = Instant::now();
         world.step_frame()?;
@@ -175,6 +200,9 @@ pub fn run(
             drops_in_air: world.rain.drops.len(),
             ledger: world.ledger,
         });
+        if options.pov {
+            crate::render::pov::write_frame(world, &options.out_dir.join("pov"))?;
+        }
         if options.obj_every > 0 && world.frame % options.obj_every as u64 == 0 {
             let path = frames_dir.join(format!("frame_{:05}.obj", world.frame));
             write_atomic(&path, world_obj(world).as_bytes())?;

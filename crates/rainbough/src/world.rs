@@ -193,6 +193,7 @@ pub struct World {
     /// follows.
     bark_influences: Vec<[(RingId, f64); 2]>,
     gravity: DVec3,
+    bounds: (DVec3, DVec3),
     /// Each leaf's frame-origin velocity, angular velocity and their
     /// filtered rates at the last step it carried water, world axes.
     leaf_motion_prev: Vec<Option<(DVec3, DVec3, DVec3, DVec3)>>,
@@ -391,6 +392,7 @@ impl World {
             collider,
             bark_influences,
             gravity: DVec3::from_array(scene.simulation.gravity),
+            bounds: (lo, hi),
             pokes_done: vec![false; scene.simulation.pokes.len()],
             scene: scene.clone(),
             model,
@@ -770,6 +772,18 @@ impl World {
             .iter()
             .map(|l| l.apex(&self.rods, &self.templates[l.template]))
             .collect()
+    }
+
+    /// The bounds of the scene's geometry in its rest pose, m.
+    #[must_use]
+    pub fn rest_bounds(&self) -> (DVec3, DVec3) {
+        self.bounds
+    }
+
+    /// Gravity, m/s^2.
+    #[must_use]
+    pub fn scene_gravity(&self) -> DVec3 {
+        self.gravity
     }
 
     /// Where the scene's relative files are.

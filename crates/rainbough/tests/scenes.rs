@@ -350,6 +350,7 @@ fn same_scene_and_seed_give_the_same_bytes() {
         let opts = rainbough::run::RunOptions {
             out_dir: dir.join(sub),
             obj_every: 5,
+            pov: false,
         };
         rainbough::run::run(&mut world, &opts, |_, _| {}).unwrap();
         (

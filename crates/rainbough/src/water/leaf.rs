@@ -312,7 +312,8 @@ pub struct LeafWater {
 
 /// The surface at plane point `q`: the point, its tangent vectors along x
 /// and y, and the unit normal, leaf frame.
-fn surface(template: &LeafTemplate, q: DVec2) -> (DVec3, DVec3, DVec3, DVec3) {
+#[must_use]
+pub fn surface(template: &LeafTemplate, q: DVec2) -> (DVec3, DVec3, DVec3, DVec3) {
     let p = &template.params;
     let h = 1e-5 * p.length;
     let at = |x: f64, y: f64| blade_point(p, x, y);

@@ -1,0 +1,120 @@
+//! Rendering: POV-Ray 3.7 scenes of each frame ([`pov`]), the `povray`
+//! and `ffmpeg` tools that turn them into frames and video ([`tools`]).
+
+pub mod pov;
+pub mod tools;
+
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Instant;
+
+use pov::Quality;
+use tools::ToolError;
+
+/// What [`render_frames`] did.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RenderReport {
+    /// Frames rendered now.
+    pub rendered: usize,
+    /// Frames that already had their image (a resumed render).
+    pub skipped: usize,
+    /// Wall seconds per rendered frame (all jobs together).
+    pub seconds_per_frame: f64,
+    /// POV-Ray's warnings about the scenes, with their frame.
+    pub warnings: Vec<String>,
+    /// Number of the first frame.
+    pub first_frame: Option<u64>,
+}
+
+/// The `pov/frame_NNNNN.pov` scenes in `out_dir`, by frame number.
+pub fn pov_scenes(out_dir: &Path) -> Vec<(u64, PathBuf)> {
+    let mut out: Vec<(u64, PathBuf)> = std::fs::read_dir(out_dir.join("pov"))
+        .map(|entries| {
+            entries
+                .flatten()
+                .filter_map(|e| {
+                    let name = e.file_name().to_string_lossy().into_owned();
+                    let n = name.strip_prefix("frame_")?.strip_suffix(".pov")?;
+                    Some((n.parse().ok()?, e.path()))
+                })
+                .collect()
+        })
+        .unwrap_or_default();
+    out.sort();
+    out
+}
+
+/// Renders every `pov/frame_NNNNN.pov` of `out_dir` that has no
+/// `frames/frame_NNNNN.png` yet with POV-Ray, `jobs` at a time;
+/// `progress(done, total)` is called as frames finish. Stops at the first
+/// frame POV-Ray fails on, naming it.
+pub fn render_frames(
+    out_dir: &Path,
+    jobs: usize,
+    width: u32,
+    height: u32,
+    quality: Quality,
+    progress: impl Fn(usize, usize) + Sync,
+) -> Result<RenderReport, ToolError> {
+    let scenes = pov_scenes(out_dir);
+    let frames = out_dir.join("frames");
+    let todo: Vec<&(u64, PathBuf)> = scenes
+        .iter()
+        .filter(|(n, _)| !frames.join(format!("frame_{n:05}.png")).exists())
+        .collect();
+    let mut report = RenderReport {
+        skipped: scenes.len() - todo.len(),
+        first_frame: scenes.first().map(|s| s.0),
+        ..RenderReport::default()
+    };
+    if todo.is_empty() {
+        return Ok(report);
+    }
+    if !tools::available("povray") {
+        return Err(ToolError::Missing {
+            program: "povray",
+            package: "povray",
+        });
+    }
+    let next = AtomicUsize::new(0);
+    let done = AtomicUsize::new(0);
+    let failure: Mutex<Option<ToolError>> = Mutex::new(None);
+    let warnings: Mutex<Vec<String>> = Mutex::new(Vec::new());
+    let start = Instant::now();
+    std::thread::scope(|scope| {
+        for _ in 0..jobs.max(1) {
+            scope.spawn(|| {
+                loop {
+                    let k = next.fetch_add(1, Ordering::SeqCst);
+                    if k >= todo.len() || failure.lock().expect("no poison").is_some() {
+                        return;
+                    }
+                    let (n, scene) = todo[k];
+                    let png = frames.join(format!("frame_{n:05}.png"));
+                    match tools::povray(scene, &png, width, height, quality) {
+                        Ok(r) => {
+                            warnings
+                                .lock()
+                                .expect("no poison")
+                                .extend(r.warnings.into_iter().map(|w| format!("frame {n}: {w}")));
+                            let d = done.fetch_add(1, Ordering::SeqCst) + 1;
+                            progress(d, todo.len());
+                        }
+                        Err(e) => {
+                            failure.lock().expect("no poison").get_or_insert(e);
+                            return;
+                        }
+                    }
+                }
+            });
+        }
+    });
+    if let Some(e) = failure.into_inner().expect("no poison") {
+        return Err(e);
+    }
+    report.rendered = done.into_inner();
+    report.seconds_per_frame = start.elapsed().as_secs_f64() / report.rendered.max(1) as f64;
+    report.warnings = warnings.into_inner().expect("no poison");
+    Ok(report)
+}

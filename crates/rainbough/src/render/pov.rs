@@ -1,0 +1,386 @@
+//! POV-Ray 3.7 scenes, one per frame (SPEC.md section 7): the deformed
+//! bark as a `mesh2` with normals and UVs, each leaf as a `mesh2` with its
+//! texture of that frame (dry and wet layers blended by the wetness, the
+//! outline as the image's alpha), the water on each leaf as fine caps of
+//! its drops and tails, hanging drops, and the falling rain as thin streak
+//! cylinders. Water is a clear dielectric (ior 1.33, Fresnel reflection);
+//! the `final` quality adds photons with a spacing below the smallest drop
+//! radius, so caustics show.
+//!
+//! POV-Ray is left-handed with y up; rainbough is right-handed with z up:
+//! a point (x, y, z) is written <x, z, y>, which is the same place in the
+//! same picture.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use glam::{DVec2, DVec3};
+use image::{Rgba, RgbaImage};
+
+use crate::export::{ExportError, write_atomic};
+use crate::water::drop::sphere_radius;
+use crate::water::leaf::{DropState, surface};
+use crate::world::World;
+
+/// How hard POV-Ray works.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Quality {
+    /// No photons, no anti-aliasing: a quick look.
+    Draft,
+    /// Photons for the caustics of the drops, anti-aliasing.
+    Final,
+}
+
+impl Quality {
+    /// Its name on the command line.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Draft => "draft",
+            Self::Final => "final",
+        }
+    }
+}
+
+fn pv(p: DVec3) -> String {
+    format!("<{:.6},{:.6},{:.6}>", p.x, p.z, p.y)
+}
+
+fn normals_of(positions: &[DVec3], triangles: &[[u32; 3]]) -> Vec<DVec3> {
+    let mut n = vec![DVec3::ZERO; positions.len()];
+    for t in triangles {
+        let [a, b, c] = t.map(|i| positions[i as usize]);
+        let f = (b - a).cross(c - a);
+        for &i in t {
+            n[i as usize] += f;
+        }
+    }
+    n.into_iter()
+        .map(|v| v.try_normalize().unwrap_or(DVec3::Z))
+        .collect()
+}
+
+/// Appends a `mesh2` of the given triangles (world coordinates).
+fn mesh2(
+    out: &mut String,
+    positions: &[DVec3],
+    uvs: Option<&[[f64; 2]]>,
+    triangles: &[[u32; 3]],
+    material: &str,
+) {
+    let normals = normals_of(positions, triangles);
+    out.push_str("mesh2 {\n  vertex_vectors { ");
+    let _ = write!(out, "{}", positions.len());
+    for p in positions {
+        let _ = write!(out, ", {}", pv(*p));
+    }
+    out.push_str(" }\n  normal_vectors { ");
+    let _ = write!(out, "{}", normals.len());
+    for n in &normals {
+        let _ = write!(out, ", {}", pv(*n));
+    }
+    out.push_str(" }\n");
+    if let Some(uvs) = uvs {
+        let _ = write!(out, "  uv_vectors {{ {}", uvs.len());
+        for uv in uvs {
+            // POV-Ray's image v runs up; the texture's rows run down.
+            let _ = write!(out, ", <{:.6},{:.6}>", uv[0], 1.0 - uv[1]);
+        }
+        out.push_str(" }\n");
+    }
+    let _ = write!(out, "  face_indices {{ {}", triangles.len());
+    for t in triangles {
+        let _ = write!(out, ", <{},{},{}>", t[0], t[1], t[2]);
+    }
+    out.push_str(" }\n");
+    if uvs.is_some() {
+        out.push_str("  uv_mapping\n");
+    }
+    let _ = writeln!(out, "  {material}\n}}");
+}
+
+/// A spherical cap of a drop on a leaf as triangles in the leaf frame:
+/// base at `point`, axis `normal`, tangent `t1`, contact angle `theta`,
+/// height scaled by `omega`.
+fn cap(
+    point: DVec3,
+    t1: DVec3,
+    normal: DVec3,
+    volume: f64,
+    theta: f64,
+    omega: f64,
+    out: &mut (Vec<DVec3>, Vec<[u32; 3]>),
+) {
+    let r = sphere_radius(volume, theta);
+    let t1 = (t1 - normal * t1.dot(normal)).normalize_or(DVec3::X);
+    let t2 = normal.cross(t1);
+    let (rings, segments) = (6, 16);
+    let base = out.0.len() as u32;
+    out.0.push(point + normal * omega * r * (1.0 - theta.cos()));
+    for k in 1..=rings {
+        let phi = theta * k as f64 / rings as f64;
+        for s in 0..segments {
+            let psi = std::f64::consts::TAU * s as f64 / segments as f64;
+            let radial = r * phi.sin();
+            let h = r * (phi.cos() - theta.cos());
+            out.0
+                .push(point + (t1 * psi.cos() + t2 * psi.sin()) * radial + normal * omega * h);
+        }
+    }
+    let at = |k: u32, s: u32| base + 1 + (k - 1) * segments + s % segments;
+    for s in 0..segments {
+        out.1.push([base, at(1, s), at(1, s + 1)]);
+    }
+    for k in 1..rings {
+        for s in 0..segments {
+            let (a, b, c, d) = (at(k, s), at(k, s + 1), at(k + 1, s), at(k + 1, s + 1));
+            out.1.push([a, c, d]);
+            out.1.push([a, d, b]);
+        }
+    }
+    // Close the bottom on the leaf.
+    let centre = out.0.len() as u32;
+    out.0.push(point);
+    for s in 0..segments {
+        out.1.push([centre, at(rings, s + 1), at(rings, s)]);
+    }
+}
+
+/// A sphere of `radius` at `centre` as triangles.
+fn sphere(centre: DVec3, radius: f64, out: &mut (Vec<DVec3>, Vec<[u32; 3]>)) {
+    let (rings, segments) = (8u32, 16u32);
+    let base = out.0.len() as u32;
+    for k in 0..=rings {
+        let phi = std::f64::consts::PI * f64::from(k) / f64::from(rings);
+        for s in 0..segments {
+            let psi = std::f64::consts::TAU * f64::from(s) / f64::from(segments);
+            out.0.push(
+                centre
+                    + radius * DVec3::new(phi.sin() * psi.cos(), phi.sin() * psi.sin(), phi.cos()),
+            );
+        }
+    }
+    let at = |k: u32, s: u32| base + k * segments + s % segments;
+    for k in 0..rings {
+        for s in 0..segments {
+            let (a, b, c, d) = (at(k, s), at(k, s + 1), at(k + 1, s), at(k + 1, s + 1));
+            out.1.push([a, c, d]);
+            out.1.push([a, d, b]);
+        }
+    }
+}
+
+const WATER: &str = "material { texture { pigment { rgbf <0.97,0.99,1.0,0.96> } finish { ambient 0 diffuse 0 specular 0.8 roughness 0.002 reflection { 0.02, 1.0 fresnel on } conserve_energy } } interior { ior 1.33 } }";
+
+/// The camera: the scene's, or framed on the world's rest bounds.
+fn camera(world: &World) -> String {
+    let (lo, hi) = world.rest_bounds();
+    let centre = 0.5 * (lo + hi);
+    let size = (hi - lo).length().max(0.05);
+    let cam = &world.scene.camera;
+    let look = cam.look_at.map_or(centre, DVec3::from_array);
+    let position = cam.position.map_or(
+        centre + DVec3::new(0.35, -1.3, 0.55) * size,
+        DVec3::from_array,
+    );
+    format!(
+        "camera {{ perspective location {} look_at {} right x*image_width/image_height up y sky <0,1,0> angle {:.4} }}\n",
+        pv(position),
+        pv(look),
+        cam.fov_deg
+    )
+}
+
+/// Writes the current frame's scene (`frame_NNNNN.pov`) and the leaf
+/// textures it needs into `dir`; returns the scene's path. The image size
+/// and the quality are chosen when it is rendered: the camera follows the
+/// image's aspect, and photons are on when the scene is rendered with
+/// `Declare=Photons=1` (what the `final` quality passes).
+pub fn write_frame(world: &World, dir: &Path) -> Result<PathBuf, ExportError> {
+    let frame = world.frame;
+    let now = world.time();
+    let water = &world.scene.water;
+    let theta = water.theta();
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "// rainbough frame {frame} at t = {now:.6} s\n#version 3.7;\n#ifndef (Photons) #declare Photons = 0; #end"
+    );
+    // Photons: spacing below the smallest drop radius on the leaves.
+    let smallest = world
+        .water
+        .iter()
+        .flat_map(|w| w.drops.iter())
+        .map(|d| sphere_radius(d.volume, theta) * theta.sin())
+        .fold(f64::INFINITY, f64::min);
+    let spacing = if smallest.is_finite() {
+        (0.5 * smallest).max(5e-5)
+    } else {
+        1e-3
+    };
+    let _ = writeln!(
+        s,
+        "global_settings {{ assumed_gamma 1.0 max_trace_level 12 #if (Photons) photons {{ spacing {spacing:.6} autostop 0 jitter 0.4 }} #end }}"
+    );
+    s.push_str(&camera(world));
+    for l in &world.scene.lights {
+        let c = l.colour;
+        let _ = writeln!(
+            s,
+            "light_source {{ {} color rgb <{:.4},{:.4},{:.4}> #if (Photons) photons {{ refraction on reflection on }} #end }}",
+            pv(DVec3::from_array(l.position)),
+            c[0],
+            c[1],
+            c[2],
+        );
+    }
+    s.push_str("sky_sphere { pigment { gradient y color_map { [0 color rgb <0.55,0.6,0.66>] [1 color rgb <0.2,0.27,0.36>] } } }\n");
+    let (lo, _) = world.rest_bounds();
+    let _ = writeln!(
+        s,
+        "plane {{ y, {:.6} pigment {{ color rgb <0.42,0.38,0.32> }} finish {{ diffuse 0.8 }} }}",
+        world.rain.floor_z.min(lo.z)
+    );
+    // Bark and file foliage.
+    let (mut bark, mut foliage) = (Vec::new(), Vec::new());
+    world.deformed_bark(&mut bark, &mut foliage);
+    mesh2(
+        &mut s,
+        &bark,
+        None,
+        &world.bark.triangles,
+        "texture { pigment { color rgb <0.32,0.22,0.14> } finish { diffuse 0.7 specular 0.05 } }",
+    );
+    if !foliage.is_empty() {
+        mesh2(
+            &mut s,
+            &foliage,
+            None,
+            &world.foliage.triangles,
+            "texture { pigment { color rgb <0.2,0.4,0.12> } finish { diffuse 0.7 } }",
+        );
+    }
+    // Leaves with the texture of this frame, and their water.
+    let tex_dir = dir.join("tex");
+    let mut leaf_pos = Vec::new();
+    for (k, leaf) in world.leaves.iter().enumerate() {
+        let template = &world.templates[leaf.template];
+        let lw = &world.water[k];
+        let name = if lw.traced_cells() > 0 || !lw.drops.is_empty() {
+            let name = format!("leaf_{k}_{frame:05}.png");
+            let png = leaf_texture(world, k, now);
+            write_png(&tex_dir.join(&name), &png)?;
+            name
+        } else {
+            let name = format!("kind_{}_dry.png", leaf.template);
+            let path = tex_dir.join(&name);
+            if !path.exists() {
+                write_png(&path, &template.textures.dry)?;
+            }
+            name
+        };
+        leaf.world_mesh(&world.rods, template, &mut leaf_pos);
+        mesh2(
+            &mut s,
+            &leaf_pos,
+            Some(&template.mesh.uvs),
+            &template.mesh.triangles,
+            &format!(
+                "texture {{ uv_mapping pigment {{ image_map {{ png \"tex/{name}\" interpolate 2 }} }} finish {{ diffuse 0.75 specular 0.15 roughness 0.05 }} }} double_illuminate"
+            ),
+        );
+        if lw.drops.is_empty() {
+            continue;
+        }
+        let f = leaf.frame(&world.rods);
+        let mut tris = (Vec::new(), Vec::new());
+        for d in &lw.drops {
+            let (point, px, _, normal) = surface(template, d.position);
+            if d.state == DropState::Hanging {
+                let r = (3.0 * d.volume / (4.0 * std::f64::consts::PI)).cbrt();
+                let down = f.rotation.inverse() * world.scene_gravity().normalize_or(-DVec3::Z);
+                sphere(point + down * r * 0.8, r, &mut tris);
+                continue;
+            }
+            for (q, v) in lw.with_tail(water, d) {
+                let (p, tx, _, n) = if q == d.position {
+                    (point, px, DVec3::ZERO, normal)
+                } else {
+                    surface(template, DVec2::new(q.x, q.y))
+                };
+                cap(p, tx, n, v, theta, water.height_scale, &mut tris);
+            }
+        }
+        let world_pts: Vec<DVec3> = tris.0.iter().map(|p| f.transform_point(*p)).collect();
+        mesh2(
+            &mut s,
+            &world_pts,
+            None,
+            &tris.1,
+            &format!("{WATER} #if (Photons) photons {{ target refraction on reflection on }} #end"),
+        );
+    }
+    // Falling rain as streaks.
+    let drops = &world.rain.drops;
+    if !drops.is_empty() {
+        s.push_str("union {\n");
+        let shutter = world.scene.rain.shutter;
+        for i in 0..drops.len() {
+            let (a, b, r) = drops.streak(i, shutter);
+            if a.distance(b) < 1e-6 {
+                let _ = writeln!(s, "  sphere {{ {}, {:.6} }}", pv(b), r);
+            } else {
+                let _ = writeln!(s, "  cylinder {{ {}, {}, {:.6} }}", pv(a), pv(b), r);
+            }
+        }
+        // Motion-blurred streaks read as faint light, not as lenses.
+        let _ = writeln!(
+            s,
+            "  pigment {{ rgbt <0.85,0.9,1.0,0.55> }} finish {{ emission 0.35 diffuse 0.3 }}\n  no_shadow\n}}"
+        );
+    }
+    let path = dir.join(format!("frame_{frame:05}.pov"));
+    write_atomic(&path, s.as_bytes())?;
+    Ok(path)
+}
+
+/// Leaf `k`'s colour now: dry and wet layers blended by the wetness
+/// `gamma` of each texel (1 under a drop), the outline as alpha.
+#[must_use]
+pub fn leaf_texture(world: &World, k: usize, now: f64) -> RgbaImage {
+    let template = &world.templates[world.leaves[k].template];
+    let tex = &template.textures;
+    let n = tex.resolution();
+    let lw = &world.water[k];
+    let (heights, _) = lw.height_map(template, &world.scene.water);
+    let mut img = RgbaImage::new(n as u32, n as u32);
+    for j in 0..n {
+        for i in 0..n {
+            let g = if heights[j * n + i] > 0.0 {
+                1.0
+            } else {
+                lw.wetness(template, &world.scene.water, i, j, now)
+            };
+            let (d, w) = (
+                tex.dry.get_pixel(i as u32, j as u32),
+                tex.wet.get_pixel(i as u32, j as u32),
+            );
+            let mix = |c: usize| ((1.0 - g) * f64::from(d[c]) + g * f64::from(w[c])).round() as u8;
+            img.put_pixel(i as u32, j as u32, Rgba([mix(0), mix(1), mix(2), d[3]]));
+        }
+    }
+    img
+}
+
+fn write_png(path: &Path, img: &RgbaImage) -> Result<(), ExportError> {
+    let mut bytes = Vec::new();
+    img.write_to(
+        &mut std::io::Cursor::new(&mut bytes),
+        image::ImageFormat::Png,
+    )
+    .map_err(|e| ExportError {
+        path: path.display().to_string(),
+        reason: std::io::Error::other(e),
+    })?;
+    write_atomic(path, &bytes)
+}
