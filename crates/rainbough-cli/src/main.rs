@@ -98,9 +98,10 @@ struct RunArgs {
     #[arg(long)]
     threads: Option<usize>,
     /// How to turn the frames into pictures: write a POV-Ray scene per
-    /// frame (pov/) and render it with POV-Ray into frames/, or nothing.
-    /// The fast preview renderer is not built yet.
-    #[arg(long, value_enum, default_value_t = RenderArg::None)]
+    /// frame (pov/) and render it with POV-Ray into frames/, or nothing;
+    /// auto is povray when POV-Ray is installed. The fast preview renderer
+    /// is not built yet.
+    #[arg(long, value_enum, default_value_t = RenderArg::Auto)]
     render: RenderArg,
     #[command(flatten)]
     pictures: PictureArgs,
@@ -111,6 +112,7 @@ struct RunArgs {
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 enum RenderArg {
+    Auto,
     None,
     Povray,
     Preview,
@@ -621,6 +623,18 @@ fn init(args: &InitArgs) -> Result<(), Failure> {
 
 fn run_scene(args: &RunArgs) -> Result<(), Failure> {
     set_threads(args.threads)?;
+    let render = match args.render {
+        RenderArg::Auto if rainbough::render::tools::available("povray") => RenderArg::Povray,
+        RenderArg::Auto => {
+            if !args.quiet {
+                eprintln!(
+                    "note: POV-Ray is not installed, so no frames are rendered (on Debian or Ubuntu: apt-get install povray ffmpeg); meshes and summary are still written"
+                );
+            }
+            RenderArg::None
+        }
+        other => other,
+    };
     let (mut scene, origin) = load_scene(&args.scene)?;
     if let Some(d) = args.duration {
         scene.simulation.duration = d;
@@ -645,7 +659,7 @@ fn run_scene(args: &RunArgs) -> Result<(), Failure> {
         )))
         .into());
     }
-    if args.render == RenderArg::Preview {
+    if render == RenderArg::Preview {
         return Err(anyhow::Error::new(BadInput(
             "--render preview: the preview renderer is not built yet; use --render povray (needs POV-Ray: apt-get install povray)".into(),
         ))
@@ -668,7 +682,7 @@ fn run_scene(args: &RunArgs) -> Result<(), Failure> {
     let options = RunOptions {
         out_dir: out_dir.clone(),
         obj_every: scene.output.obj_every,
-        pov: args.render == RenderArg::Povray,
+        pov: render == RenderArg::Povray,
     };
     let total = world.frame_count();
     let bar = if args.quiet || !std::io::IsTerminal::is_terminal(&std::io::stderr()) {
@@ -729,7 +743,7 @@ fn run_scene(args: &RunArgs) -> Result<(), Failure> {
             out_dir.display()
         );
     }
-    if args.render == RenderArg::Povray {
+    if render == RenderArg::Povray {
         let (w, h) = (
             args.pictures.width.unwrap_or(scene.camera.width),
             args.pictures.height.unwrap_or(scene.camera.height),

@@ -160,6 +160,8 @@ fn run_gives_the_same_summary_bytes_on_one_and_two_threads() {
         let out_dir = dir.join(threads);
         let out = rainbough(&[
             "run",
+            "--render",
+            "none",
             "--duration",
             "0.5",
             "--seed",

@@ -76,7 +76,19 @@ fn init_writes_a_scene_that_validates_and_runs() {
     ] {
         assert!(v[key].as_u64().is_some_and(|n| n > 0), "{key} in {v}");
     }
-    let o = rainbough(&["run", "my.toml", "--duration", "0.2", "--out", "o"], &d);
+    let o = rainbough(
+        &[
+            "run",
+            "my.toml",
+            "--duration",
+            "0.2",
+            "--render",
+            "none",
+            "--out",
+            "o",
+        ],
+        &d,
+    );
     assert!(o.status.success(), "{}", stderr(&o));
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(d.join("o/summary.json")).unwrap()).unwrap();
@@ -309,7 +321,19 @@ fn an_explicit_integrator_with_dashpots_is_refused_at_once() {
     )
     .unwrap();
     let start = std::time::Instant::now();
-    let o = rainbough(&["run", "s.toml", "--duration", "0.5", "--out", "o"], &d);
+    let o = rainbough(
+        &[
+            "run",
+            "s.toml",
+            "--duration",
+            "0.5",
+            "--render",
+            "none",
+            "--out",
+            "o",
+        ],
+        &d,
+    );
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     assert!(
         stderr(&o).contains("model.damping = \"mass\""),
@@ -323,6 +347,18 @@ fn an_explicit_integrator_with_dashpots_is_refused_at_once() {
         "[model]\nintegrator = \"symplectic-euler\"\ndamping = \"mass\"\n",
     )
     .unwrap();
-    let o = rainbough(&["run", "m.toml", "--duration", "0.1", "--out", "o2"], &d);
+    let o = rainbough(
+        &[
+            "run",
+            "m.toml",
+            "--duration",
+            "0.1",
+            "--render",
+            "none",
+            "--out",
+            "o2",
+        ],
+        &d,
+    );
     assert!(o.status.success(), "{}", stderr(&o));
 }
