@@ -739,9 +739,19 @@ fn run_scene(args: &RunArgs) -> Result<(), Failure> {
             ),
         }
         eprintln!(
-            "wrote {}/summary.json, timings.json and frames/",
+            "wrote {}/summary.json, timings.json, frames/ and plots/",
             out_dir.display()
         );
+    }
+    // PNG copies of the plots, through ffmpeg's SVG decoder.
+    if rainbough::render::tools::available("ffmpeg") {
+        for name in ["tip_displacement", "ledger", "drops_on_leaves"] {
+            let svg = out_dir.join("plots").join(format!("{name}.svg"));
+            rainbough::render::tools::svg_to_png(&svg, &svg.with_extension("png"))
+                .map_err(anyhow::Error::from)?;
+        }
+    } else if !args.quiet {
+        eprintln!("note: the plots are SVG only; PNG copies need ffmpeg (apt-get install ffmpeg)");
     }
     if render == RenderArg::Povray {
         let (w, h) = (

@@ -89,6 +89,13 @@ fn povray_renders_the_default_scene_and_ffmpeg_makes_the_video() {
     eprintln!("rain.mp4: {frames} frames of {w} x {h}");
     assert_eq!((frames, w, h), (7, 160, 120));
     assert!(dir.join("rain.gif").metadata().unwrap().len() > 0);
+    // The plots: SVG from plotters, PNG through ffmpeg's SVG decoder.
+    for name in ["tip_displacement", "ledger", "drops_on_leaves"] {
+        let svg = std::fs::read_to_string(dir.join(format!("plots/{name}.svg"))).unwrap();
+        assert!(svg.contains("<svg") && svg.contains("time, s"), "{name}");
+        let img = image::open(dir.join(format!("plots/{name}.png"))).unwrap();
+        assert_eq!((img.width(), img.height()), (800, 480));
+    }
 
     // A render that stopped resumes: only the missing frame is redone.
     std::fs::remove_file(dir.join("frames/frame_00003.png")).unwrap();

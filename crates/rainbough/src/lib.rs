@@ -15,6 +15,7 @@ pub mod collide;
 pub mod export;
 pub mod leaf;
 pub mod mesh;
+pub mod plot;
 pub mod rain;
 pub mod render;
 pub mod rod;

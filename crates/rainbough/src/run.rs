@@ -1,7 +1,8 @@
 //! Running a world frame by frame and writing what it did: the deformed
-//! meshes per frame (`frames/frame_NNNNN.obj`), `summary.json`
-//! (deterministic: the same scene and seed give the same bytes) and
-//! `timings.json` (wall-clock stage timings, which are not).
+//! meshes per frame (`frames/frame_NNNNN.obj`), POV-Ray scenes per frame
+//! (`pov/`, on request), `summary.json` (deterministic: the same scene and
+//! seed give the same bytes), `timings.json` (wall-clock stage timings,
+//! which are not) and the plots (`plots/*.svg`).
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -54,6 +55,8 @@ pub struct FrameRecord {
     pub leaf_tip_displacement: Vec<f64>,
     /// Drops in the air.
     pub drops_in_air: usize,
+    /// Drops on leaves (hanging ones included).
+    pub drops_on_leaves: usize,
     /// Where the water is, m^3.
     pub ledger: WaterLedger,
 }
@@ -198,6 +201,7 @@ pub fn run(
                 .map(|(a, b)| (*a - *b).length())
                 .collect(),
             drops_in_air: world.rain.drops.len(),
+            drops_on_leaves: world.water.iter().map(|w| w.drops.len()).sum(),
             ledger: world.ledger,
         });
         if options.pov {
@@ -260,5 +264,6 @@ pub fn run(
     write_atomic(&options.out_dir.join("summary.json"), json.as_bytes())?;
     let json = serde_json::to_string_pretty(&timings).expect("timings serialise");
     write_atomic(&options.out_dir.join("timings.json"), json.as_bytes())?;
+    crate::plot::write_plots(&summary, &options.out_dir.join("plots"))?;
     Ok((summary, timings))
 }

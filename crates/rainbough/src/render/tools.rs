@@ -247,3 +247,25 @@ pub fn video(out_dir: &Path, first: u64, fps: f64) -> Result<Vec<PathBuf>, ToolE
     made.push(gif);
     Ok(made)
 }
+
+/// Rasterises an SVG into a PNG with ffmpeg's SVG decoder (librsvg), under
+/// a temporary name, then renamed.
+pub fn svg_to_png(svg: &Path, png: &Path) -> Result<(), ToolError> {
+    let mut tmp = PathBuf::from(png);
+    tmp.set_file_name(format!(
+        ".{}.tmp.png",
+        png.file_stem()
+            .map(|s| s.to_string_lossy())
+            .unwrap_or_default()
+    ));
+    let args: Vec<String> = vec![
+        "-y".into(),
+        "-loglevel".into(),
+        "error".into(),
+        "-i".into(),
+        svg.display().to_string(),
+        tmp.display().to_string(),
+    ];
+    ffmpeg(&args, &svg.display().to_string(), png)?;
+    move_file(&tmp, png)
+}
