@@ -683,6 +683,7 @@ fn run_scene(args: &RunArgs) -> Result<(), Failure> {
         out_dir: out_dir.clone(),
         obj_every: scene.output.obj_every,
         pov: render == RenderArg::Povray,
+        gltf: true,
     };
     let total = world.frame_count();
     let bar = if args.quiet || !std::io::IsTerminal::is_terminal(&std::io::stderr()) {

@@ -38,6 +38,8 @@ pub struct RunOptions {
     pub obj_every: usize,
     /// Write a POV-Ray scene of every frame into `pov/`.
     pub pov: bool,
+    /// Write the animation as binary glTF (`anim.glb`).
+    pub gltf: bool,
 }
 
 /// One frame's figures.
@@ -185,6 +187,10 @@ pub fn run(
         // Frame 0: the rest pose before the first step.
         crate::render::pov::write_frame(world, &options.out_dir.join("pov"))?;
     }
+    let mut gltf = crate::export::gltf::GltfRecorder::default();
+    if options.gltf {
+        gltf.record(world);
+    }
     for _ in 0..total {
         let t = Instant::now();
         world.step_frame()?;
@@ -206,6 +212,9 @@ pub fn run(
         });
         if options.pov {
             crate::render::pov::write_frame(world, &options.out_dir.join("pov"))?;
+        }
+        if options.gltf {
+            gltf.record(world);
         }
         if options.obj_every > 0 && world.frame % options.obj_every as u64 == 0 {
             let path = frames_dir.join(format!("frame_{:05}.obj", world.frame));
@@ -265,5 +274,8 @@ pub fn run(
     let json = serde_json::to_string_pretty(&timings).expect("timings serialise");
     write_atomic(&options.out_dir.join("timings.json"), json.as_bytes())?;
     crate::plot::write_plots(&summary, &options.out_dir.join("plots"))?;
+    if options.gltf {
+        crate::export::gltf::write_glb(world, &gltf, &options.out_dir.join("anim.glb"))?;
+    }
     Ok((summary, timings))
 }

@@ -102,6 +102,10 @@ impl StageTimings {
     }
 }
 
+/// A skinned mesh in its rest pose: positions, the two rings (and
+/// weights) each vertex follows, and triangles.
+pub type RestSkin = (Vec<DVec3>, Vec<[(RingId, f64); 2]>, Vec<[u32; 3]>);
+
 /// One drop's impact.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ImpactEvent {
@@ -772,6 +776,18 @@ impl World {
             .iter()
             .map(|l| l.apex(&self.rods, &self.templates[l.template]))
             .collect()
+    }
+
+    /// The bark and file foliage in the rest pose, as one mesh: positions,
+    /// the two rings (and weights) each vertex follows, and triangles.
+    #[must_use]
+    pub fn bark_influences_rest(&self) -> RestSkin {
+        let mut positions = self.bark.positions.clone();
+        positions.extend_from_slice(&self.foliage.positions);
+        let offset = self.bark.positions.len() as u32;
+        let mut triangles = self.bark.triangles.clone();
+        triangles.extend(self.foliage.triangles.iter().map(|t| t.map(|i| i + offset)));
+        (positions, self.bark_influences.clone(), triangles)
     }
 
     /// The bounds of the scene's geometry in its rest pose, m.

@@ -351,6 +351,7 @@ fn same_scene_and_seed_give_the_same_bytes() {
             out_dir: dir.join(sub),
             obj_every: 5,
             pov: false,
+            gltf: false,
         };
         rainbough::run::run(&mut world, &opts, |_, _| {}).unwrap();
         (

@@ -421,6 +421,7 @@ fn ten_seconds_of_default_rain_balance_and_show_every_behaviour() {
         out_dir: dir.clone(),
         obj_every: 0,
         pov: false,
+        gltf: false,
     };
     let (s, _) = rainbough::run::run(&mut world, &opts, |_, _| {}).unwrap();
     let e = s.events;

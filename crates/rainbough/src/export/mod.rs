@@ -2,6 +2,8 @@
 //! is written under a temporary name and renamed, so an interrupted run
 //! leaves only complete files.
 
+pub mod gltf;
+
 use std::io::Write;
 use std::path::{Path, PathBuf};
 

@@ -1,0 +1,119 @@
+//! `anim.glb` against the Khronos glTF-Validator and Blender 3.4's
+//! importer. The validator is the npm package `gltf-validator`, found
+//! through `RAINBOUGH_GLTF_VALIDATOR` (its `node_modules` folder); Blender is
+//! the `blender` command. Where they are missing the tests say so and pass,
+//! unless `RAINBOUGH_REQUIRE_TOOLS` is set (CI sets it).
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn support(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/support")
+        .join(name)
+}
+
+fn missing(what: &str) {
+    assert!(
+        std::env::var_os("RAINBOUGH_REQUIRE_TOOLS").is_none(),
+        "{what} is required (RAINBOUGH_REQUIRE_TOOLS is set) but not found"
+    );
+    eprintln!("skipped: {what} not found");
+}
+
+/// Runs the default scene for `seconds` and returns its output folder and
+/// summary.
+fn run(name: &str, seconds: &str) -> (PathBuf, serde_json::Value) {
+    let dir = std::env::temp_dir().join(format!("rainbough-gltf-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let out = Command::new(env!("CARGO_BIN_EXE_rainbough"))
+        .args([
+            "run",
+            "--render",
+            "none",
+            "--quiet",
+            "--duration",
+            seconds,
+            "--out",
+        ])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let summary =
+        serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap();
+    (dir, summary)
+}
+
+#[test]
+fn anim_glb_passes_the_khronos_validator() {
+    let Some(modules) = std::env::var_os("RAINBOUGH_GLTF_VALIDATOR") else {
+        missing("the glTF validator (RAINBOUGH_GLTF_VALIDATOR)");
+        return;
+    };
+    let (dir, _) = run("validator", "1");
+    let out = Command::new("node")
+        .arg(support("validate_gltf.js"))
+        .arg(dir.join("anim.glb"))
+        .env("NODE_PATH", modules)
+        .output()
+        .expect("node runs");
+    let report = String::from_utf8_lossy(&out.stdout);
+    eprintln!("glTF-Validator: {report}");
+    assert!(
+        out.status.success(),
+        "{report} {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_str(report.trim()).unwrap();
+    assert_eq!(v["errors"], 0);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn blender_imports_anim_glb_with_its_joints_and_animation() {
+    if Command::new("blender").arg("--version").output().is_err() {
+        missing("blender");
+        return;
+    }
+    let (dir, summary) = run("blender", "1");
+    let out = Command::new("blender")
+        .args(["-b", "--factory-startup", "--python"])
+        .arg(support("blender_import.py"))
+        .arg("--")
+        .arg(dir.join("anim.glb"))
+        .output()
+        .expect("blender runs");
+    let text = String::from_utf8_lossy(&out.stdout);
+    let line = text
+        .lines()
+        .find_map(|l| l.strip_prefix("RAINBOUGH "))
+        .unwrap_or_else(|| {
+            panic!(
+                "no report from Blender:\n{text}\n{}",
+                String::from_utf8_lossy(&out.stderr)
+            )
+        });
+    let v: serde_json::Value = serde_json::from_str(line).unwrap();
+    let rings = summary["counts"]["rings"].as_u64().unwrap();
+    let leaves = summary["counts"]["leaves"].as_u64().unwrap();
+    eprintln!("Blender saw {line}");
+    // One armature: a bone per ring and per leaf.
+    assert_eq!(v["armatures"], 1);
+    assert_eq!(v["bones"].as_u64().unwrap(), rings + leaves);
+    assert!(v["meshes"].as_u64().unwrap() >= 1);
+    // The skeleton's action lasts the run: 1 s at Blender's frame rate.
+    let fps = v["fps"].as_f64().unwrap();
+    let actions = v["actions"].as_array().unwrap();
+    let skeleton = actions
+        .iter()
+        .find(|a| a[0].as_str().unwrap().ends_with("skeleton"))
+        .expect("an action for the skeleton");
+    let length = (skeleton[1][1].as_f64().unwrap() - skeleton[1][0].as_f64().unwrap()) / fps;
+    assert!((length - 1.0).abs() < 1.5 / fps, "{length} s");
+    let _ = std::fs::remove_dir_all(&dir);
+}
