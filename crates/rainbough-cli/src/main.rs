@@ -97,11 +97,11 @@ struct RunArgs {
     /// Results do not depend on it.
     #[arg(long)]
     threads: Option<usize>,
-    /// How to turn the frames into pictures: write a POV-Ray scene per
-    /// frame (pov/) and render it with POV-Ray into frames/, or nothing;
-    /// auto is povray when POV-Ray is installed. The fast preview renderer
-    /// is not built yet.
-    #[arg(long, value_enum, default_value_t = RenderArg::Auto)]
+    /// How to turn the frames into pictures: the fast preview renderer
+    /// (built in) draws each frame into frames/; povray writes a POV-Ray
+    /// scene per frame into pov/ and renders it into frames/; none draws
+    /// nothing.
+    #[arg(long, value_enum, default_value_t = RenderArg::Preview)]
     render: RenderArg,
     #[command(flatten)]
     pictures: PictureArgs,
@@ -112,10 +112,9 @@ struct RunArgs {
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 enum RenderArg {
-    Auto,
-    None,
-    Povray,
     Preview,
+    Povray,
+    None,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -623,18 +622,7 @@ fn init(args: &InitArgs) -> Result<(), Failure> {
 
 fn run_scene(args: &RunArgs) -> Result<(), Failure> {
     set_threads(args.threads)?;
-    let render = match args.render {
-        RenderArg::Auto if rainbough::render::tools::available("povray") => RenderArg::Povray,
-        RenderArg::Auto => {
-            if !args.quiet {
-                eprintln!(
-                    "note: POV-Ray is not installed, so no frames are rendered (on Debian or Ubuntu: apt-get install povray ffmpeg); meshes and summary are still written"
-                );
-            }
-            RenderArg::None
-        }
-        other => other,
-    };
+    let render = args.render;
     let (mut scene, origin) = load_scene(&args.scene)?;
     if let Some(d) = args.duration {
         scene.simulation.duration = d;
@@ -659,11 +647,17 @@ fn run_scene(args: &RunArgs) -> Result<(), Failure> {
         )))
         .into());
     }
-    if render == RenderArg::Preview {
-        return Err(anyhow::Error::new(BadInput(
-            "--render preview: the preview renderer is not built yet; use --render povray (needs POV-Ray: apt-get install povray)".into(),
-        ))
-        .into());
+    let size = (
+        args.pictures.width.unwrap_or(scene.camera.width),
+        args.pictures.height.unwrap_or(scene.camera.height),
+    );
+    for (name, v) in [("--width", size.0), ("--height", size.1)] {
+        if !(16..=16384).contains(&v) {
+            return Err(anyhow::Error::new(BadInput(format!(
+                "{name} {v}: expected 16 to 16384 pixels"
+            )))
+            .into());
+        }
     }
     // An output folder that cannot be written is an error before the run.
     std::fs::create_dir_all(&out_dir)
@@ -684,6 +678,7 @@ fn run_scene(args: &RunArgs) -> Result<(), Failure> {
         obj_every: scene.output.obj_every,
         pov: render == RenderArg::Povray,
         gltf: true,
+        preview: (render == RenderArg::Preview).then_some(size),
     };
     let total = world.frame_count();
     let bar = if args.quiet || !std::io::IsTerminal::is_terminal(&std::io::stderr()) {
@@ -754,19 +749,29 @@ fn run_scene(args: &RunArgs) -> Result<(), Failure> {
     } else if !args.quiet {
         eprintln!("note: the plots are SVG only; PNG copies need ffmpeg (apt-get install ffmpeg)");
     }
-    if render == RenderArg::Povray {
-        let (w, h) = (
-            args.pictures.width.unwrap_or(scene.camera.width),
-            args.pictures.height.unwrap_or(scene.camera.height),
+    if let Some(fps) = timings.preview_frames_per_second
+        && !args.quiet
+    {
+        eprintln!(
+            "preview: {} frames at {} x {} in frames/, {fps:.1} frames per second",
+            summary.frames + 1,
+            size.0,
+            size.1
         );
-        render_and_video(
+    }
+    match render {
+        RenderArg::Povray => render_and_video(
             &out_dir,
             &args.pictures,
-            w,
-            h,
+            size.0,
+            size.1,
             scene.simulation.frame_rate,
             args.quiet,
-        )?;
+        )?,
+        RenderArg::Preview if !args.pictures.no_video => {
+            make_video(&out_dir, 0, scene.simulation.frame_rate, args.quiet)?;
+        }
+        _ => {}
     }
     Ok(())
 }
@@ -860,6 +865,11 @@ fn render_and_video(
     if pictures.no_video {
         return Ok(());
     }
+    make_video(out_dir, report.first_frame.unwrap_or(0), fps, quiet)
+}
+
+/// rain.mp4 and rain.gif from frames/, or a note on how to get them.
+fn make_video(out_dir: &std::path::Path, first: u64, fps: f64, quiet: bool) -> Result<(), Failure> {
     if !rainbough::render::tools::available("ffmpeg") {
         eprintln!(
             "no video: ffmpeg is not installed (on Debian or Ubuntu: apt-get install ffmpeg); the frames are in {}/frames/",
@@ -867,8 +877,7 @@ fn render_and_video(
         );
         return Ok(());
     }
-    let made = rainbough::render::tools::video(out_dir, report.first_frame.unwrap_or(0), fps)
-        .map_err(anyhow::Error::from)?;
+    let made = rainbough::render::tools::video(out_dir, first, fps).map_err(anyhow::Error::from)?;
     if !quiet {
         for m in made {
             eprintln!("wrote {}", m.display());

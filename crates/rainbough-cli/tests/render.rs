@@ -156,3 +156,34 @@ fn an_output_folder_that_cannot_be_written_fails_before_the_run() {
     assert!(stderr.contains("cannot be written"), "{stderr}");
     let _ = std::fs::remove_file(&dir);
 }
+
+#[test]
+fn the_preview_renderer_draws_every_frame_and_ffmpeg_makes_the_video() {
+    let dir = temp("preview");
+    let out = rainbough(&[
+        "run",
+        "--duration",
+        "0.2",
+        "--width",
+        "160",
+        "--height",
+        "120",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    for n in 0..=6 {
+        let img = image::open(dir.join(format!("frames/frame_{n:05}.png"))).unwrap();
+        assert_eq!((img.width(), img.height()), (160, 120));
+    }
+    assert!(
+        !dir.join("pov").exists(),
+        "the preview writes no POV-Ray scenes"
+    );
+    if have("ffmpeg") && have("ffprobe") {
+        let (frames, w, h) = ffprobe(&dir.join("rain.mp4"));
+        assert_eq!((frames, w, h), (7, 160, 120));
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -40,6 +40,9 @@ pub struct RunOptions {
     pub pov: bool,
     /// Write the animation as binary glTF (`anim.glb`).
     pub gltf: bool,
+    /// Render every frame with the preview renderer into
+    /// `frames/frame_NNNNN.png`, at this width and height.
+    pub preview: Option<(u32, u32)>,
 }
 
 /// One frame's figures.
@@ -124,6 +127,8 @@ pub struct RunTimings {
     pub stages: StageTimings,
     /// Frames per wall second (simulation only, output excluded).
     pub frames_per_second: f64,
+    /// Frames the preview renderer drew and wrote per wall second, if it ran.
+    pub preview_frames_per_second: Option<f64>,
 }
 
 /// Removes the per-frame files an earlier run left in `out_dir`
@@ -191,6 +196,19 @@ pub fn run(
     if options.gltf {
         gltf.record(world);
     }
+    let mut preview_wall = 0.0;
+    let mut previewed = 0u64;
+    let mut preview = |world: &World| -> Result<(), RunError> {
+        if let Some((w, h)) = options.preview {
+            let t = Instant::now();
+            let path = frames_dir.join(format!("frame_{:05}.png", world.frame));
+            crate::render::preview::write_frame(world, &path, w, h)?;
+            preview_wall += t.elapsed().as_secs_f64();
+            previewed += 1;
+        }
+        Ok(())
+    };
+    preview(world)?;
     for _ in 0..total {
         let t = Instant::now();
         world.step_frame()?;
@@ -216,6 +234,7 @@ pub fn run(
         if options.gltf {
             gltf.record(world);
         }
+        preview(world)?;
         if options.obj_every > 0 && world.frame % options.obj_every as u64 == 0 {
             let path = frames_dir.join(format!("frame_{:05}.obj", world.frame));
             write_atomic(&path, world_obj(world).as_bytes())?;
@@ -268,6 +287,8 @@ pub fn run(
         wall_s: start.elapsed().as_secs_f64(),
         stages: world.timings,
         frames_per_second: total as f64 / sim_wall.max(f64::MIN_POSITIVE),
+        preview_frames_per_second: (previewed > 0)
+            .then(|| previewed as f64 / preview_wall.max(f64::MIN_POSITIVE)),
     };
     let json = serde_json::to_string_pretty(&summary).expect("summaries serialise");
     write_atomic(&options.out_dir.join("summary.json"), json.as_bytes())?;

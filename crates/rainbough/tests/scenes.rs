@@ -352,6 +352,7 @@ fn same_scene_and_seed_give_the_same_bytes() {
             obj_every: 5,
             pov: false,
             gltf: false,
+            preview: None,
         };
         rainbough::run::run(&mut world, &opts, |_, _| {}).unwrap();
         (

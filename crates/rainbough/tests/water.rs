@@ -422,6 +422,7 @@ fn ten_seconds_of_default_rain_balance_and_show_every_behaviour() {
         obj_every: 0,
         pov: false,
         gltf: false,
+        preview: None,
     };
     let (s, _) = rainbough::run::run(&mut world, &opts, |_, _| {}).unwrap();
     let e = s.events;

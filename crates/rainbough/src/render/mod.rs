@@ -2,6 +2,7 @@
 //! and `ffmpeg` tools that turn them into frames and video ([`tools`]).
 
 pub mod pov;
+pub mod preview;
 pub mod tools;
 
 use std::path::{Path, PathBuf};

@@ -172,8 +172,10 @@ fn sphere(centre: DVec3, radius: f64, out: &mut (Vec<DVec3>, Vec<[u32; 3]>)) {
 
 const WATER: &str = "material { texture { pigment { rgbf <0.97,0.99,1.0,0.96> } finish { ambient 0 diffuse 0 specular 0.8 roughness 0.002 reflection { 0.02, 1.0 fresnel on } conserve_energy } } interior { ior 1.33 } }";
 
-/// The camera: the scene's, or framed on the world's rest bounds.
-fn camera(world: &World) -> String {
+/// The camera: the scene's position and target, or framed on the world's
+/// rest bounds; and its horizontal field of view, degrees.
+#[must_use]
+pub fn camera_pose(world: &World) -> (DVec3, DVec3, f64) {
     let (lo, hi) = world.rest_bounds();
     let centre = 0.5 * (lo + hi);
     let size = (hi - lo).length().max(0.05);
@@ -183,12 +185,49 @@ fn camera(world: &World) -> String {
         centre + DVec3::new(0.35, -1.3, 0.55) * size,
         DVec3::from_array,
     );
+    (position, look, cam.fov_deg)
+}
+
+fn camera(world: &World) -> String {
+    let (position, look, fov) = camera_pose(world);
     format!(
         "camera {{ perspective location {} look_at {} right x*image_width/image_height up y sky <0,1,0> angle {:.4} }}\n",
         pv(position),
         pv(look),
-        cam.fov_deg
+        fov
     )
+}
+
+/// The water on leaf `k` as triangles in world coordinates: a cap of each
+/// drop and tail sub-drop, a sphere of each hanging drop.
+#[must_use]
+pub fn leaf_water_mesh(world: &World, k: usize) -> (Vec<DVec3>, Vec<[u32; 3]>) {
+    let leaf = &world.leaves[k];
+    let template = &world.templates[leaf.template];
+    let lw = &world.water[k];
+    let water = &world.scene.water;
+    let theta = water.theta();
+    let f = leaf.frame(&world.rods);
+    let mut tris = (Vec::new(), Vec::new());
+    for d in &lw.drops {
+        let (point, px, _, normal) = surface(template, d.position);
+        if d.state == DropState::Hanging {
+            let r = (3.0 * d.volume / (4.0 * std::f64::consts::PI)).cbrt();
+            let down = f.rotation.inverse() * world.scene_gravity().normalize_or(-DVec3::Z);
+            sphere(point + down * r * 0.8, r, &mut tris);
+            continue;
+        }
+        for (q, v) in lw.with_tail(water, d) {
+            let (p, tx, _, n) = if q == d.position {
+                (point, px, DVec3::ZERO, normal)
+            } else {
+                surface(template, DVec2::new(q.x, q.y))
+            };
+            cap(p, tx, n, v, theta, water.height_scale, &mut tris);
+        }
+    }
+    let world_pts: Vec<DVec3> = tris.0.iter().map(|p| f.transform_point(*p)).collect();
+    (world_pts, tris.1)
 }
 
 /// Writes the current frame's scene (`frame_NNNNN.pov`) and the leaf
@@ -292,31 +331,12 @@ pub fn write_frame(world: &World, dir: &Path) -> Result<PathBuf, ExportError> {
         if lw.drops.is_empty() {
             continue;
         }
-        let f = leaf.frame(&world.rods);
-        let mut tris = (Vec::new(), Vec::new());
-        for d in &lw.drops {
-            let (point, px, _, normal) = surface(template, d.position);
-            if d.state == DropState::Hanging {
-                let r = (3.0 * d.volume / (4.0 * std::f64::consts::PI)).cbrt();
-                let down = f.rotation.inverse() * world.scene_gravity().normalize_or(-DVec3::Z);
-                sphere(point + down * r * 0.8, r, &mut tris);
-                continue;
-            }
-            for (q, v) in lw.with_tail(water, d) {
-                let (p, tx, _, n) = if q == d.position {
-                    (point, px, DVec3::ZERO, normal)
-                } else {
-                    surface(template, DVec2::new(q.x, q.y))
-                };
-                cap(p, tx, n, v, theta, water.height_scale, &mut tris);
-            }
-        }
-        let world_pts: Vec<DVec3> = tris.0.iter().map(|p| f.transform_point(*p)).collect();
+        let (world_pts, tris) = leaf_water_mesh(world, k);
         mesh2(
             &mut s,
             &world_pts,
             None,
-            &tris.1,
+            &tris,
             &format!("{WATER} #if (Photons) photons {{ target refraction on reflection on }} #end"),
         );
     }

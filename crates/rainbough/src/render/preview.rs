@@ -1,0 +1,372 @@
+//! The preview renderer: a small software rasteriser that draws a frame in
+//! milliseconds, with no outside program. Bark, leaves with their wet
+//! textures of the frame (the outline from the texture's alpha), the water
+//! on the leaves (caps of the drops and their tails, hanging drops) with a
+//! glassy, specular look, rain streaks, and a ground with the scene's
+//! shadow. The camera and first light are the scene's, as for POV-Ray.
+//!
+//! It is deterministic: the same world gives the same pixels.
+
+use glam::DVec3;
+use image::{Rgb, RgbImage, RgbaImage};
+
+use super::pov::{camera_pose, leaf_texture, leaf_water_mesh};
+use crate::world::World;
+
+struct Camera {
+    eye: DVec3,
+    right: DVec3,
+    up: DVec3,
+    forward: DVec3,
+    tan_h: f64,
+    tan_v: f64,
+    near: f64,
+    width: f64,
+    height: f64,
+}
+
+impl Camera {
+    fn new(world: &World, width: u32, height: u32) -> Self {
+        let (eye, look, fov) = camera_pose(world);
+        let forward = (look - eye).normalize_or(DVec3::Y);
+        let right = forward.cross(DVec3::Z).normalize_or(DVec3::X);
+        let up = right.cross(forward);
+        let tan_h = (0.5 * fov.to_radians()).tan();
+        let (lo, hi) = world.rest_bounds();
+        Self {
+            eye,
+            right,
+            up,
+            forward,
+            tan_h,
+            tan_v: tan_h * f64::from(height) / f64::from(width),
+            near: 1e-3 * (hi - lo).length().max(0.05),
+            width: f64::from(width),
+            height: f64::from(height),
+        }
+    }
+
+    /// Screen x, y and view depth of a point; none behind the near plane.
+    fn project(&self, p: DVec3) -> Option<(f64, f64, f64)> {
+        let d = p - self.eye;
+        let z = d.dot(self.forward);
+        if z <= self.near {
+            return None;
+        }
+        let x = d.dot(self.right) / (z * self.tan_h);
+        let y = d.dot(self.up) / (z * self.tan_v);
+        Some((
+            (x + 1.0) * 0.5 * self.width,
+            (1.0 - y) * 0.5 * self.height,
+            z,
+        ))
+    }
+
+    /// The view ray through pixel centre (i, j).
+    fn ray(&self, i: usize, j: usize) -> DVec3 {
+        let x = ((i as f64 + 0.5) / self.width * 2.0 - 1.0) * self.tan_h;
+        let y = (1.0 - (j as f64 + 0.5) / self.height * 2.0) * self.tan_v;
+        (self.forward + self.right * x + self.up * y).normalize()
+    }
+}
+
+/// How a triangle's pixels are coloured.
+enum Paint<'a> {
+    /// A flat colour, lit.
+    Solid([f64; 3]),
+    /// A texture (alpha below one half is cut away), lit.
+    Texture(&'a RgbaImage, [[f64; 2]; 3]),
+    /// Water: blended over what is behind, not hiding it.
+    Water,
+    /// The shadow mask, cut by a texture's alpha if it has one.
+    Shadow(Option<(&'a RgbaImage, [[f64; 2]; 3])>),
+}
+
+struct Target {
+    w: usize,
+    h: usize,
+    colour: Vec<[f64; 3]>,
+    depth: Vec<f64>,
+    shadow: Vec<bool>,
+}
+
+impl Target {
+    /// Rasterises a world triangle; `normal` its unit normal.
+    fn triangle(&mut self, cam: &Camera, tri: [DVec3; 3], paint: &Paint, light: DVec3) {
+        let (Some(a), Some(b), Some(c)) = (
+            cam.project(tri[0]),
+            cam.project(tri[1]),
+            cam.project(tri[2]),
+        ) else {
+            return;
+        };
+        let area = (b.0 - a.0) * (c.1 - a.1) - (b.1 - a.1) * (c.0 - a.0);
+        if area.abs() < 1e-12 {
+            return;
+        }
+        let normal = (tri[1] - tri[0])
+            .cross(tri[2] - tri[0])
+            .normalize_or(DVec3::Z);
+        let view = (cam.eye - tri[0]).normalize_or(DVec3::Z);
+        // Two-sided: light the side that faces the camera.
+        let n = if normal.dot(view) < 0.0 {
+            -normal
+        } else {
+            normal
+        };
+        let lit = 0.35 + 0.65 * n.dot(light).max(0.0);
+        let half = (light + view).normalize_or(n);
+        let spec = n.dot(half).max(0.0).powi(60);
+        let fresnel = 0.08 + 0.92 * (1.0 - n.dot(view).abs()).powi(5);
+        let x0 = a.0.min(b.0).min(c.0).floor().max(0.0) as usize;
+        let x1 = (a.0.max(b.0).max(c.0).ceil() as isize).min(self.w as isize - 1);
+        let y0 = a.1.min(b.1).min(c.1).floor().max(0.0) as usize;
+        let y1 = (a.1.max(b.1).max(c.1).ceil() as isize).min(self.h as isize - 1);
+        if x1 < 0 || y1 < 0 {
+            return;
+        }
+        let inv = [1.0 / a.2, 1.0 / b.2, 1.0 / c.2];
+        for y in y0..=y1 as usize {
+            for x in x0..=x1 as usize {
+                let (px, py) = (x as f64 + 0.5, y as f64 + 0.5);
+                let w0 = ((b.0 - px) * (c.1 - py) - (b.1 - py) * (c.0 - px)) / area;
+                let w1 = ((c.0 - px) * (a.1 - py) - (c.1 - py) * (a.0 - px)) / area;
+                let w2 = 1.0 - w0 - w1;
+                if w0 < 0.0 || w1 < 0.0 || w2 < 0.0 {
+                    continue;
+                }
+                let iz = w0 * inv[0] + w1 * inv[1] + w2 * inv[2];
+                let z = 1.0 / iz;
+                let k = y * self.w + x;
+                // A shadow lies on the ground itself: no depth test.
+                if let Paint::Shadow(cut) = paint {
+                    let inside = cut.is_none_or(|(img, uv)| {
+                        let u = w0 * uv[0][0] + w1 * uv[1][0] + w2 * uv[2][0];
+                        let v = w0 * uv[0][1] + w1 * uv[1][1] + w2 * uv[2][1];
+                        let n = f64::from(img.width());
+                        let tx = ((u * n) as u32).min(img.width() - 1);
+                        let ty = ((v * n) as u32).min(img.height() - 1);
+                        img.get_pixel(tx, ty)[3] >= 128
+                    });
+                    self.shadow[k] |= inside;
+                    continue;
+                }
+                if z >= self.depth[k] {
+                    continue;
+                }
+                match paint {
+                    Paint::Shadow(_) => {}
+                    Paint::Solid(col) => {
+                        self.colour[k] = [col[0] * lit, col[1] * lit, col[2] * lit];
+                        self.depth[k] = z;
+                    }
+                    Paint::Texture(img, uv) => {
+                        // Perspective-correct texture coordinates.
+                        let p = [w0 * inv[0] / iz, w1 * inv[1] / iz, w2 * inv[2] / iz];
+                        let u = p[0] * uv[0][0] + p[1] * uv[1][0] + p[2] * uv[2][0];
+                        let v = p[0] * uv[0][1] + p[1] * uv[1][1] + p[2] * uv[2][1];
+                        let n = img.width() as f64;
+                        let tx = ((u * n) as u32).min(img.width() - 1);
+                        let ty = ((v * n) as u32).min(img.height() - 1);
+                        let t = img.get_pixel(tx, ty);
+                        if t[3] < 128 {
+                            continue;
+                        }
+                        let c = |i: usize| f64::from(t[i]) / 255.0 * lit + 0.25 * spec;
+                        self.colour[k] = [c(0), c(1), c(2)];
+                        self.depth[k] = z;
+                    }
+                    Paint::Water => {
+                        let under = self.colour[k];
+                        let sky = [0.78, 0.84, 0.92];
+                        let a = 0.35 + 0.5 * fresnel;
+                        for i in 0..3 {
+                            self.colour[k][i] =
+                                (1.0 - a) * under[i] * 0.9 + a * sky[i] + 0.9 * spec;
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// A thin line between two world points, blended.
+    fn streak(&mut self, cam: &Camera, a: DVec3, b: DVec3) {
+        let (Some(p), Some(q)) = (cam.project(a), cam.project(b)) else {
+            return;
+        };
+        let steps = (q.0 - p.0).abs().max((q.1 - p.1).abs()).ceil().max(1.0) as usize;
+        for s in 0..=steps {
+            let t = s as f64 / steps as f64;
+            let (x, y) = (p.0 + (q.0 - p.0) * t, p.1 + (q.1 - p.1) * t);
+            let z = 1.0 / ((1.0 - t) / p.2 + t / q.2);
+            if x < 0.0 || y < 0.0 || x >= self.w as f64 || y >= self.h as f64 {
+                continue;
+            }
+            let k = y as usize * self.w + x as usize;
+            if z < self.depth[k] {
+                for i in 0..3 {
+                    self.colour[k][i] = 0.6 * self.colour[k][i] + 0.4 * 0.92;
+                }
+            }
+        }
+    }
+}
+
+/// Renders the world as it is now into a `width` x `height` image.
+#[must_use]
+pub fn render_frame(world: &World, width: u32, height: u32) -> RgbImage {
+    let cam = Camera::new(world, width, height);
+    let (w, h) = (width as usize, height as usize);
+    let (lo, hi) = world.rest_bounds();
+    let centre = 0.5 * (lo + hi);
+    let light = world
+        .scene
+        .lights
+        .first()
+        .map_or(DVec3::new(0.3, -0.4, 1.0), |l| {
+            DVec3::from_array(l.position) - centre
+        })
+        .normalize_or(DVec3::Z);
+    let floor = world.rain.floor_z.min(lo.z);
+    let mut t = Target {
+        w,
+        h,
+        colour: vec![[0.0; 3]; w * h],
+        depth: vec![f64::INFINITY; w * h],
+        shadow: vec![false; w * h],
+    };
+    // Sky and ground.
+    let size = (hi - lo).length().max(0.05);
+    for j in 0..h {
+        for i in 0..w {
+            let d = cam.ray(i, j);
+            let k = j * w + i;
+            let s = 0.5 + 0.5 * d.z;
+            t.colour[k] = [0.55 - 0.3 * s, 0.6 - 0.28 * s, 0.66 - 0.24 * s];
+            if d.z < -1e-6 {
+                let dist = (floor - cam.eye.z) / d.z;
+                let p = cam.eye + d * dist;
+                let fade = (-(p - centre).truncate().length() / (8.0 * size)).exp();
+                let g = 0.42 * fade + 0.3 * (1.0 - fade);
+                t.colour[k] = [g, g * 0.92, g * 0.78];
+                t.depth[k] = dist * d.dot(cam.forward);
+            }
+        }
+    }
+    // Everything solid, as triangles with their paint.
+    let (mut bark, mut foliage) = (Vec::new(), Vec::new());
+    world.deformed_bark(&mut bark, &mut foliage);
+    let now = world.time();
+    let textures: Vec<Option<RgbaImage>> = (0..world.leaves.len())
+        .map(|k| {
+            let lw = &world.water[k];
+            (lw.traced_cells() > 0 || !lw.drops.is_empty()).then(|| leaf_texture(world, k, now))
+        })
+        .collect();
+    let mut leaf_meshes = Vec::new();
+    for leaf in &world.leaves {
+        let mut pos = Vec::new();
+        leaf.world_mesh(&world.rods, &world.templates[leaf.template], &mut pos);
+        leaf_meshes.push(pos);
+    }
+    // The ground shadow: every solid triangle pressed onto the ground along
+    // the light.
+    let press = |p: DVec3| p - light * ((p.z - floor) / light.z.max(1e-3));
+    for tri in &world.bark.triangles {
+        let tri = tri.map(|i| press(bark[i as usize]));
+        t.triangle(&cam, tri, &Paint::Shadow(None), light);
+    }
+    for (k, leaf) in world.leaves.iter().enumerate() {
+        let template = &world.templates[leaf.template];
+        for tri in &template.mesh.triangles {
+            let uv = tri.map(|i| template.mesh.uvs[i as usize]);
+            let pts = tri.map(|i| press(leaf_meshes[k][i as usize]));
+            t.triangle(
+                &cam,
+                pts,
+                &Paint::Shadow(Some((&template.textures.dry, uv))),
+                light,
+            );
+        }
+    }
+    for k in 0..w * h {
+        if t.shadow[k] && t.depth[k].is_finite() {
+            for c in &mut t.colour[k] {
+                *c *= 0.55;
+            }
+        }
+    }
+    for tri in &world.bark.triangles {
+        t.triangle(
+            &cam,
+            tri.map(|i| bark[i as usize]),
+            &Paint::Solid([0.36, 0.25, 0.16]),
+            light,
+        );
+    }
+    for tri in &world.foliage.triangles {
+        t.triangle(
+            &cam,
+            tri.map(|i| foliage[i as usize]),
+            &Paint::Solid([0.2, 0.4, 0.12]),
+            light,
+        );
+    }
+    for (k, leaf) in world.leaves.iter().enumerate() {
+        let template = &world.templates[leaf.template];
+        let img = textures[k].as_ref().unwrap_or(&template.textures.dry);
+        for tri in &template.mesh.triangles {
+            let uv = tri.map(|i| template.mesh.uvs[i as usize]);
+            t.triangle(
+                &cam,
+                tri.map(|i| leaf_meshes[k][i as usize]),
+                &Paint::Texture(img, uv),
+                light,
+            );
+        }
+    }
+    // Water on the leaves, then the falling rain.
+    for k in 0..world.leaves.len() {
+        if world.water[k].drops.is_empty() {
+            continue;
+        }
+        let (pts, tris) = leaf_water_mesh(world, k);
+        for tri in tris {
+            t.triangle(&cam, tri.map(|i| pts[i as usize]), &Paint::Water, light);
+        }
+    }
+    let drops = &world.rain.drops;
+    let shutter = world.scene.rain.shutter;
+    for i in 0..drops.len() {
+        let (a, b, _) = drops.streak(i, shutter);
+        t.streak(&cam, a, b);
+    }
+    let mut img = RgbImage::new(width, height);
+    for (k, c) in t.colour.iter().enumerate() {
+        let px = c.map(|v| (v.clamp(0.0, 1.0) * 255.0).round() as u8);
+        img.put_pixel((k % w) as u32, (k / w) as u32, Rgb(px));
+    }
+    img
+}
+
+/// Renders the world now and writes it as PNG to `path` (under a
+/// temporary name, then renamed).
+pub fn write_frame(
+    world: &World,
+    path: &std::path::Path,
+    width: u32,
+    height: u32,
+) -> Result<(), crate::export::ExportError> {
+    let img = render_frame(world, width, height);
+    let mut bytes = Vec::new();
+    img.write_to(
+        &mut std::io::Cursor::new(&mut bytes),
+        image::ImageFormat::Png,
+    )
+    .map_err(|e| crate::export::ExportError {
+        path: path.display().to_string(),
+        reason: std::io::Error::other(e),
+    })?;
+    crate::export::write_atomic(path, &bytes)
+}

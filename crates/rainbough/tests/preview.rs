@@ -1,0 +1,85 @@
+//! Golden images of the preview renderer. Each test renders a scene and
+//! compares it with a committed reference in `tests/data/golden/`: the mean
+//! absolute difference must stay under 1 level of 255 and at most 0.2 % of
+//! the pixels may differ by more than 24 levels in a channel (room for the
+//! last bits of floating point, none for a changed picture). On failure the
+//! difference image is written and its path printed. `RAINBOUGH_BLESS=1`
+//! writes new references instead.
+
+use std::path::PathBuf;
+
+use image::{Rgb, RgbImage};
+use rainbough::render::preview::render_frame;
+use rainbough::scene::builtin::builtin;
+use rainbough::world::World;
+
+fn golden(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data/golden")
+        .join(format!("{name}.png"))
+}
+
+fn compare(name: &str, img: &RgbImage) {
+    let path = golden(name);
+    if std::env::var_os("RAINBOUGH_BLESS").is_some() {
+        img.save(&path).unwrap();
+        eprintln!("blessed {}", path.display());
+        return;
+    }
+    let reference = image::open(&path)
+        .unwrap_or_else(|e| panic!("{}: {e} (RAINBOUGH_BLESS=1 writes it)", path.display()))
+        .to_rgb8();
+    assert_eq!(reference.dimensions(), img.dimensions(), "{name}: size");
+    let mut diff = RgbImage::new(img.width(), img.height());
+    let (mut sum, mut big) = (0u64, 0usize);
+    for (x, y, p) in img.enumerate_pixels() {
+        let q = reference.get_pixel(x, y);
+        let d: [u8; 3] = std::array::from_fn(|c| p[c].abs_diff(q[c]));
+        sum += d.iter().map(|v| u64::from(*v)).sum::<u64>();
+        if d.iter().any(|v| *v > 24) {
+            big += 1;
+        }
+        diff.put_pixel(x, y, Rgb(d.map(|v| v.saturating_mul(8))));
+    }
+    let n = (img.width() * img.height()) as f64;
+    let mean = sum as f64 / (3.0 * n);
+    let share = big as f64 / n;
+    eprintln!(
+        "{name}: mean difference {mean:.3} levels, {:.3} % of pixels off by more than 24",
+        share * 100.0
+    );
+    if mean >= 1.0 || share > 0.002 {
+        let out = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("{name}-diff.png"));
+        diff.save(&out).unwrap();
+        let got = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("{name}-got.png"));
+        img.save(&got).unwrap();
+        panic!(
+            "{name} differs from {} (mean {mean:.3}, {:.3} % off): see {} and {}",
+            path.display(),
+            share * 100.0,
+            out.display(),
+            got.display()
+        );
+    }
+}
+
+#[test]
+fn the_single_leaf_at_rest_matches_its_golden_image() {
+    let mut scene = builtin("single-leaf").unwrap();
+    scene.rain.enabled = false;
+    let world = World::build(&scene, "single-leaf").unwrap();
+    compare("single-leaf-rest", &render_frame(&world, 200, 150));
+}
+
+#[test]
+fn the_default_scene_in_the_rain_matches_its_golden_image() {
+    // Half a second of the default rain: streaks, water on the leaves,
+    // wet traces, shadows.
+    let scene = builtin("default").unwrap();
+    let mut world = World::build(&scene, "default").unwrap();
+    for _ in 0..15 {
+        world.step_frame().unwrap();
+    }
+    assert!(world.water.iter().any(|w| !w.drops.is_empty()));
+    compare("default-rain-0.5s", &render_frame(&world, 200, 150));
+}
