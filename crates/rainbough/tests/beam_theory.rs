@@ -33,7 +33,9 @@ fn rel_error(mode: CantileverMode, elements: usize) -> f64 {
 
 #[test]
 fn reference_values_are_the_textbook_numbers() {
-    // The issue quotes "about 5.72 mm" and "about 8.19 Hz".
+    // Euler-Bernoulli by hand for this rod: w = q L^4 / (8 EI), about
+    // 5.72 mm, and f1 = (1.875^2 / 2 pi) sqrt(EI / (rho A L^4)), about
+    // 8.19 Hz.
     let sag = CantileverConfig::new(CantileverMode::Sag, 50, Integrator::BackwardEuler).reference();
     let f1 = CantileverConfig::new(CantileverMode::Freq, 50, Integrator::BackwardEuler).reference();
     assert!((sag - 5.721e-3).abs() < 1e-6, "{sag}");

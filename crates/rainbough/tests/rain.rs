@@ -25,7 +25,7 @@ fn dry(name: &str) -> Scene {
 #[test]
 fn drops_settle_at_gunn_kinzer_terminal_velocities() {
     // Gunn and Kinzer (1949) table 2, 0.5 to 5.8 mm: within 3 % (the
-    // issue's tolerance; the calibration fit is within 2 %).
+    // tolerance asked of the drag law; the calibration fit is within 2 %).
     let mut worst: (f64, f64) = (0.0, 0.0);
     for (mm, v) in GUNN_KINZER.iter().filter(|p| p.0 >= 0.5) {
         let r = terminal_velocity(mm * 1e-3, 1e-3);
@@ -237,7 +237,7 @@ fn drop_on_the_tip(model: ImpactModel) -> (Scene, f64) {
 fn a_drop_near_the_tip_deflects_the_leaf_and_it_rings_down() {
     // A 2 mm drop at terminal velocity (6.5 m/s, 4.2 mg) strikes the leaf
     // near its tip after it has settled under gravity. The leaf deflects
-    // and rings down at its own frequency; the issue asks for 1 to 20 Hz
+    // and rings down at its own frequency, which must lie in 1 to 20 Hz
     // (leaves flutter at a few hertz).
     let (mut scene, arrival) = drop_on_the_tip(ImpactModel::Physical);
     scene.simulation.steps_per_frame = 20;

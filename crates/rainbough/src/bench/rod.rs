@@ -98,7 +98,7 @@ pub struct CantileverConfig {
 }
 
 impl CantileverConfig {
-    /// The cantilever with the defaults of each mode.
+    /// The benchmark cantilever with the defaults of each mode.
     #[must_use]
     pub fn new(mode: CantileverMode, elements: usize, integrator: Integrator) -> Self {
         let static_mode = !matches!(mode, CantileverMode::Freq);
