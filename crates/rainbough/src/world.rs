@@ -545,6 +545,10 @@ impl World {
         // 4. Leaf water.
         let mut released = Vec::new();
         let mut motions = vec![LeafMotion::default(); self.leaves.len()];
+        // Each wet leaf's frame and node patch, which stage 5 uses too (the
+        // nodes do not move between the two).
+        let mut plates: Vec<Option<(crate::rod::Frame, RigidPatch)>> =
+            vec![None; self.leaves.len()];
         for k in 0..self.leaves.len() {
             if self.water[k].drops.is_empty() {
                 self.leaf_motion_prev[k] = None;
@@ -607,6 +611,7 @@ impl World {
                     .normalize_or(self.gravity.normalize_or(-DVec3::Z));
                 released.push((point + pull * (radius + 1e-4), velocity, r.volume));
             }
+            plates[k] = Some((frame, patch));
         }
         for (p, v, volume) in released {
             self.rain.release(p, v, volume);
@@ -619,10 +624,12 @@ impl World {
         let t4 = Instant::now();
         // 5. Forces: the water on each leaf pushes and pulls on it.
         for k in 0..self.leaves.len() {
+            let Some((frame, patch)) = &plates[k] else {
+                continue;
+            };
             if self.water[k].drops.is_empty() {
                 continue;
             }
-            let frame = self.leaves[k].frame(&self.rods);
             let inverse = frame.rotation.inverse();
             let template = &self.templates[self.leaves[k].template];
             let forces = self.water[k].forces(
@@ -639,11 +646,8 @@ impl World {
                 force += f;
                 moment += p.cross(f);
             }
-            let nodes = self.leaf_patch_nodes(k)?;
-            if let Some(patch) = RigidPatch::new(&self.rods, &nodes)? {
-                for (n, f) in patch.wrench_shares(force, moment) {
-                    self.rods.apply_force(&[(n, 1.0)], f)?;
-                }
+            for (n, f) in patch.wrench_shares(force, moment) {
+                self.rods.apply_force(&[(n, 1.0)], f)?;
             }
         }
         let t5 = Instant::now();
