@@ -160,7 +160,7 @@ fn move_file(from: &Path, to: &Path) -> Result<(), ToolError> {
         })
 }
 
-fn ffmpeg(args: &[String], input: &str, output: &Path) -> Result<(), ToolError> {
+fn ffmpeg(args: &[String], input: &str) -> Result<(), ToolError> {
     let out = Command::new("ffmpeg")
         .args(args)
         .output()
@@ -184,7 +184,6 @@ fn ffmpeg(args: &[String], input: &str, output: &Path) -> Result<(), ToolError> 
             log: tail(&out.stderr, 20),
         });
     }
-    let _ = output;
     Ok(())
 }
 
@@ -226,7 +225,6 @@ pub fn video(out_dir: &Path, first: u64, fps: f64) -> Result<Vec<PathBuf>, ToolE
             &tmp,
         ),
         &pattern,
-        &mp4,
     )?;
     move_file(&tmp, &mp4)?;
     made.push(mp4);
@@ -241,7 +239,6 @@ pub fn video(out_dir: &Path, first: u64, fps: f64) -> Result<Vec<PathBuf>, ToolE
             &tmp,
         ),
         &pattern,
-        &gif,
     )?;
     move_file(&tmp, &gif)?;
     made.push(gif);
@@ -266,6 +263,6 @@ pub fn svg_to_png(svg: &Path, png: &Path) -> Result<(), ToolError> {
         svg.display().to_string(),
         tmp.display().to_string(),
     ];
-    ffmpeg(&args, &svg.display().to_string(), png)?;
+    ffmpeg(&args, &svg.display().to_string())?;
     move_file(&tmp, png)
 }

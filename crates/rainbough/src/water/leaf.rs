@@ -618,6 +618,12 @@ impl LeafWater {
         }
     }
 
+    /// The largest resistance to running, `R + mu |G2|`, N, for a drop
+    /// pressed on the surface with `pressing` N.
+    fn resistance(params: &WaterParams, model: RetentionModel, volume: f64, pressing: f64) -> f64 {
+        Self::retention(params, model, volume) + params.friction * pressing
+    }
+
     /// Tate's adhesion of a drop hanging at the edge, `2 pi a gamma` with
     /// the contact radius the edge allows, N.
     #[must_use]
@@ -689,7 +695,7 @@ impl LeafWater {
             }
             let g1 = weight - normal * gn;
             let pressing = (-gn).max(0.0);
-            let hold = Self::retention(params, retention, d.volume) + params.friction * pressing;
+            let hold = Self::resistance(params, retention, d.volume, pressing);
             if d.state == DropState::Resting {
                 if g1.length() <= hold {
                     k += 1;
@@ -787,8 +793,7 @@ impl LeafWater {
                         let weight = m * (gravity - motion.acceleration_at(point));
                         let gn = weight.dot(normal);
                         let pressing = (-gn).max(0.0);
-                        let hold = Self::retention(params, retention, d.volume)
-                            + params.friction * pressing;
+                        let hold = Self::resistance(params, retention, d.volume, pressing);
                         let v3 = px * d.velocity.x + py * d.velocity.y;
                         let a = footprint_radius(d.volume, params.theta());
                         normal * gn.min(0.0)

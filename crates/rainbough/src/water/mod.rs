@@ -11,7 +11,6 @@
 pub mod drop;
 pub mod leaf;
 
-use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
 /// Density of water at 20 C, kg/m^3.
@@ -67,18 +66,4 @@ pub struct WaterEvents {
     pub drips: u64,
     /// Drops the leaf's motion pulled off.
     pub shed: u64,
-}
-
-/// The weight of the water on one leaf as a force and its point: the
-/// force, N, and the moment about the world origin, N m.
-#[must_use]
-pub fn weight_wrench(drops: &[(DVec3, f64)], gravity: DVec3) -> (DVec3, DVec3) {
-    let mut force = DVec3::ZERO;
-    let mut moment = DVec3::ZERO;
-    for &(p, m) in drops {
-        let f = m * gravity;
-        force += f;
-        moment += p.cross(f);
-    }
-    (force, moment)
 }
