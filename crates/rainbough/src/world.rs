@@ -18,6 +18,7 @@ use crate::skeleton::procedural::tube_mesh;
 use crate::skeleton::skin::{Skin, ring_motions};
 use crate::skeleton::{Skeleton, SkeletonError, extract};
 use crate::water::leaf::{LeafMotion, LeafWater, Released};
+use crate::water::maps::LeafMaps;
 use crate::water::{WATER_DENSITY, WaterEvents, WaterLedger};
 use glam::DVec2;
 
@@ -86,6 +87,10 @@ pub struct StageTimings {
     /// Stage 6: leaf frames, bark skinning and the refit of the collision
     /// tree.
     pub refit: f64,
+    /// Once per frame: the height, normal and wetness maps of every leaf
+    /// brought up to date for rendering.
+    #[serde(default)]
+    pub maps: f64,
 }
 
 impl StageTimings {
@@ -99,6 +104,7 @@ impl StageTimings {
             + self.forces
             + self.integrate
             + self.refit
+            + self.maps
     }
 }
 
@@ -180,6 +186,8 @@ pub struct World {
     pub rain: Rain,
     /// The water on each leaf.
     pub water: Vec<LeafWater>,
+    /// Each leaf's height, normal and wetness maps, as of the last frame.
+    pub maps: Vec<LeafMaps>,
     /// Drops each leaf has caught.
     pub caught: Vec<u64>,
     /// The largest mass that has hung from a leaf edge, kg.
@@ -386,6 +394,10 @@ impl World {
         Ok(Self {
             rain,
             water: vec![LeafWater::default(); leaves.len()],
+            maps: leaves
+                .iter()
+                .map(|l| LeafMaps::new(templates[l.template].params.resolution))
+                .collect(),
             caught: vec![0; leaves.len()],
             largest_hanging_mass: 0.0,
             leaf_motion_prev: vec![None; leaves.len()],
@@ -718,8 +730,29 @@ impl World {
         for _ in 0..n {
             self.step(dt)?;
         }
+        self.update_maps();
         self.frame += 1;
         Ok(())
+    }
+
+    /// Brings every leaf's height, normal and wetness maps up to the water
+    /// now on it (timed in [`StageTimings::maps`]). Costs what the water
+    /// costs: dry leaves are skipped.
+    pub fn update_maps(&mut self) {
+        let t0 = Instant::now();
+        let now = self.time();
+        for (k, maps) in self.maps.iter_mut().enumerate() {
+            let water = &self.water[k];
+            if water.drops.is_empty()
+                && water.trace_tiles().next().is_none()
+                && maps.tile_count() == 0
+            {
+                continue;
+            }
+            let template = &self.templates[self.leaves[k].template];
+            maps.update(water, template, &self.scene.water, now);
+        }
+        self.timings.maps += t0.elapsed().as_secs_f64();
     }
 
     /// Counts for summaries.

@@ -477,3 +477,46 @@ fn water_input_errors_name_the_field() {
         assert!(msg.contains(field) && msg.contains("w.toml"), "{msg}");
     }
 }
+
+/// The maps kept up to date frame by frame (tiles, redone only where the
+/// water is or was) must hold exactly what building them from scratch
+/// gives: heights and normals bit for bit, and wetness to within the
+/// tracking floor (half an 8-bit step) where a tile stopped fading.
+#[test]
+fn maps_kept_up_to_date_match_maps_built_from_scratch() {
+    let mut scene: Scene = builtin("default").unwrap();
+    scene.rain.peak_rain_rate_mm_h = 80.0;
+    let mut world = World::build(&scene, "default").unwrap();
+    let (mut cells, mut wet_cells, mut worst_wet) = (0usize, 0usize, 0.0f64);
+    for frame in 0..150 {
+        world.step_frame().unwrap();
+        if frame % 10 != 9 {
+            continue;
+        }
+        let now = world.time();
+        for (k, maps) in world.maps.iter().enumerate() {
+            let water = &world.water[k];
+            let template = &world.templates[world.leaves[k].template];
+            let n = template.params.resolution;
+            let (h, normals) = water.height_map(template, &world.scene.water);
+            for j in 0..n {
+                for i in 0..n {
+                    assert_eq!(maps.height(i, j), h[j * n + i], "leaf {k} cell ({i}, {j})");
+                    assert_eq!(
+                        maps.normal(i, j),
+                        normals[j * n + i],
+                        "leaf {k} cell ({i}, {j})"
+                    );
+                    let w = water.wetness(template, &world.scene.water, i, j, now);
+                    let e = (f64::from(maps.wetness(i, j)) - w).abs();
+                    worst_wet = worst_wet.max(e);
+                    assert!(e <= 0.5 / 255.0 + 1e-6, "leaf {k} cell ({i}, {j}): {e}");
+                    cells += 1;
+                    wet_cells += usize::from(w > 0.0);
+                }
+            }
+        }
+    }
+    eprintln!("{cells} cells compared, {wet_cells} wet; worst wetness error {worst_wet:.2e}");
+    assert!(wet_cells > 100, "the rain wetted only {wet_cells} cells");
+}

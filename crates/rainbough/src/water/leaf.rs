@@ -287,14 +287,31 @@ pub struct StepCounts {
     pub shed: u64,
 }
 
-const TILE: usize = 16;
+/// Side of a wet-trace tile, cells.
+pub(crate) const TILE: usize = 16;
 
 /// A wet trace cell: the time the water last covered it and its distance
 /// then from the drop's centre, in cells.
 #[derive(Clone, Copy, Debug, PartialEq)]
-struct TraceCell {
+pub(crate) struct TraceCell {
     time: f32,
     cells: u8,
+}
+
+impl TraceCell {
+    /// Wetness gamma = zeta^t eta^c at time `now`, in [0, 1]; 0 if dry.
+    pub(crate) fn wetness(self, params: &WaterParams, now: f64) -> f64 {
+        if self.time == f32::NEG_INFINITY {
+            return 0.0;
+        }
+        let t = (now - f64::from(self.time)).max(0.0);
+        params.trace_decay_time.powf(t) * params.trace_decay_cell.powi(i32::from(self.cells))
+    }
+
+    /// When the water last covered it, s (minus infinity if never).
+    pub(crate) fn time(self) -> f64 {
+        f64::from(self.time)
+    }
 }
 
 const DRY: TraceCell = TraceCell {
@@ -421,12 +438,7 @@ impl LeafWater {
         let Some(tile) = self.traces.get(&key) else {
             return 0.0;
         };
-        let cell = tile[(j % TILE) * TILE + i % TILE];
-        if cell.time == f32::NEG_INFINITY {
-            return 0.0;
-        }
-        let t = (now - f64::from(cell.time)).max(0.0);
-        params.trace_decay_time.powf(t) * params.trace_decay_cell.powi(i32::from(cell.cells))
+        tile[(j % TILE) * TILE + i % TILE].wetness(params, now)
     }
 
     /// Cells ever wetted.
@@ -822,8 +834,42 @@ impl LeafWater {
         let p = &template.params;
         let n = p.resolution;
         let (cx, cy) = (p.length / n as f64, p.width / n as f64);
-        let theta = params.theta();
         let mut h = vec![0.0f32; n * n];
+        self.for_each_cap_cell(template, params, |i, j, v| {
+            let k = j * n + i;
+            h[k] = h[k].max(v);
+        });
+        let at = |i: isize, j: isize| -> f64 {
+            let i = i.clamp(0, n as isize - 1) as usize;
+            let j = j.clamp(0, n as isize - 1) as usize;
+            f64::from(h[j * n + i])
+        };
+        let mut normals = Vec::with_capacity(n * n);
+        for j in 0..n as isize {
+            for i in 0..n as isize {
+                let dx = (at(i + 1, j) - at(i - 1, j)) / (2.0 * cx);
+                let dy = (at(i, j + 1) - at(i, j - 1)) / (2.0 * cy);
+                let v = DVec3::new(-dx, -dy, 1.0).normalize();
+                normals.push([v.x as f32, v.y as f32, v.z as f32]);
+            }
+        }
+        (h, normals)
+    }
+
+    /// Calls `f(i, j, height)` for every grid cell under every drop's and
+    /// tail sub-drop's cap (cells may come more than once: the map keeps
+    /// the highest), height in m as stored in the maps (omega times the
+    /// cap height, as `f32`).
+    pub(crate) fn for_each_cap_cell(
+        &self,
+        template: &LeafTemplate,
+        params: &WaterParams,
+        mut f: impl FnMut(usize, usize, f32),
+    ) {
+        let p = &template.params;
+        let n = p.resolution;
+        let (cx, cy) = (p.length / n as f64, p.width / n as f64);
+        let theta = params.theta();
         for d in &self.drops {
             for (q, volume) in self.with_tail(params, d) {
                 let a = footprint_radius(volume, theta);
@@ -851,27 +897,17 @@ impl LeafWater {
                         } else {
                             params.height_scale
                         };
-                        let k = j as usize * n + i as usize;
-                        h[k] = h[k].max((omega * hp) as f32);
+                        f(i as usize, j as usize, (omega * hp) as f32);
                     }
                 }
             }
         }
-        let at = |i: isize, j: isize| -> f64 {
-            let i = i.clamp(0, n as isize - 1) as usize;
-            let j = j.clamp(0, n as isize - 1) as usize;
-            f64::from(h[j * n + i])
-        };
-        let mut normals = Vec::with_capacity(n * n);
-        for j in 0..n as isize {
-            for i in 0..n as isize {
-                let dx = (at(i + 1, j) - at(i - 1, j)) / (2.0 * cx);
-                let dy = (at(i, j + 1) - at(i, j - 1)) / (2.0 * cy);
-                let v = DVec3::new(-dx, -dy, 1.0).normalize();
-                normals.push([v.x as f32, v.y as f32, v.z as f32]);
-            }
-        }
-        (h, normals)
+    }
+
+    /// The wet-trace tiles: key `(j / 16) * ceil(N / 16) + i / 16`, cells
+    /// row by row.
+    pub(crate) fn trace_tiles(&self) -> impl Iterator<Item = (u32, &[TraceCell; TILE * TILE])> {
+        self.traces.iter().map(|(k, t)| (*k, &**t))
     }
 
     /// A drop and its tail, as (plane position, volume): sub-drops of

@@ -10,6 +10,7 @@
 
 pub mod drop;
 pub mod leaf;
+pub mod maps;
 
 use serde::{Deserialize, Serialize};
 
