@@ -12,6 +12,10 @@ use clap::builder::{PossibleValuesParser, TypedValueParser};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use rainbough::bench::rain::{rain_scaling, terminal_velocity};
 use rainbough::bench::rod::{CantileverConfig, CantileverMode, CantileverResult, run_cantilever};
+use rainbough::bench::speed::{
+    DENSITY_DEFINITION, FrameRateOptions, TABLE1_PAPER_FPS, frame_rate, peak_memory_bytes,
+    table1_cell, tree_scene,
+};
 use rainbough::mesh::{MeshImport, Unit, UpAxis};
 use rainbough::render::pov::Quality;
 use rainbough::rod::{DampingModel, Integrator, RodError};
@@ -196,6 +200,91 @@ enum BenchCommand {
     /// The cost of the rain stages (advance, collide, impact) with a given
     /// number of drops kept in the air over a scene.
     Rain(RainBench),
+    /// The paper's Table 1: frames per second of the scenes table1-1 to
+    /// table1-3 at leaf resolutions 128, 256, 512 and drop densities 20 and
+    /// 200, next to the paper's figures (timed from simulated second 2 to 10).
+    Table1(Table1Bench),
+    /// A whole tree: frames per second, peak memory and where the time goes.
+    Tree(TreeBench),
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum PresetArg {
+    Paper,
+    Physical,
+}
+
+impl PresetArg {
+    fn preset(self) -> rainbough::scene::Preset {
+        match self {
+            Self::Paper => rainbough::scene::Preset::Paper,
+            Self::Physical => rainbough::scene::Preset::Physical,
+        }
+    }
+}
+
+/// How long a frame-rate benchmark runs.
+#[derive(Args, Debug)]
+#[command(allow_negative_numbers = true)]
+struct WindowArgs {
+    /// Simulated seconds run untimed first, so that water gathers.
+    #[arg(long, default_value_t = 2.0)]
+    warmup: f64,
+    /// Simulated seconds timed.
+    #[arg(long, default_value_t = 8.0)]
+    seconds: f64,
+    /// Rod integrator [default: the preset's].
+    #[arg(long, value_parser = integrator_parser())]
+    integrator: Option<Integrator>,
+    /// Worker threads [default: one per core]. Results do not depend on it.
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Print one JSON object as the last line.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Args, Debug)]
+struct Table1Bench {
+    /// Preset (the paper's scenes run under `paper`, the work the paper
+    /// timed).
+    #[arg(long, value_enum, default_value_t = PresetArg::Paper)]
+    preset: PresetArg,
+    /// Scenes to run, comma-separated.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "table1-1,table1-2,table1-3"
+    )]
+    scenes: Vec<String>,
+    /// Leaf texture resolutions, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "128,256,512")]
+    resolutions: Vec<usize>,
+    /// Drop densities (drops spawned per simulated second over the
+    /// scene's footprint), comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "20,200")]
+    densities: Vec<f64>,
+    #[command(flatten)]
+    window: WindowArgs,
+}
+
+#[derive(Args, Debug)]
+struct TreeBench {
+    /// Leaves on the tree.
+    #[arg(long, default_value_t = 1000)]
+    leaves: usize,
+    /// Drop density (drops spawned per simulated second over the tree's
+    /// footprint).
+    #[arg(long, default_value_t = 2000.0)]
+    density: f64,
+    /// Leaf texture resolution.
+    #[arg(long, default_value_t = 256)]
+    resolution: usize,
+    /// Preset [default: the tree's own, physical].
+    #[arg(long, value_enum)]
+    preset: Option<PresetArg>,
+    #[command(flatten)]
+    window: WindowArgs,
 }
 
 #[derive(Args, Debug)]
@@ -381,6 +470,8 @@ fn run(cli: Cli) -> Result<(), Failure> {
         Command::Bench(BenchCommand::Rod(args)) => bench_rod(&args),
         Command::Bench(BenchCommand::TerminalVelocity(args)) => bench_terminal(&args),
         Command::Bench(BenchCommand::Rain(args)) => bench_rain(&args),
+        Command::Bench(BenchCommand::Table1(args)) => bench_table1(&args),
+        Command::Bench(BenchCommand::Tree(args)) => bench_tree(&args),
     }
 }
 
@@ -508,6 +599,250 @@ fn bench_rain(args: &RainBench) -> Result<(), Failure> {
     if args.json {
         let mut v = serde_json::to_value(&r).expect("results serialise");
         v["threads"] = serde_json::json!(rayon::current_num_threads());
+        out!("{v}");
+    }
+    Ok(())
+}
+
+/// Checks the timing window and starts the thread pool.
+fn window_options(
+    w: &WindowArgs,
+    preset: Option<rainbough::scene::Preset>,
+) -> Result<FrameRateOptions, Failure> {
+    let bad = |m: String| -> Failure { anyhow::Error::new(BadInput(m)).into() };
+    if !(w.warmup.is_finite() && w.warmup >= 0.0) {
+        return Err(bad(format!("--warmup {}: expected seconds >= 0", w.warmup)));
+    }
+    if !(w.seconds.is_finite() && w.seconds > 0.0) {
+        return Err(bad(format!(
+            "--seconds {}: expected seconds > 0",
+            w.seconds
+        )));
+    }
+    set_threads(w.threads)?;
+    Ok(FrameRateOptions {
+        warmup_s: w.warmup,
+        measure_s: w.seconds,
+        preset,
+        integrator: w.integrator,
+    })
+}
+
+/// A progress bar over simulated time (hidden when stderr is no terminal).
+fn time_bar(total: f64, what: &str) -> indicatif::ProgressBar {
+    let bar = indicatif::ProgressBar::with_draw_target(
+        Some((total * 1000.0).round() as u64),
+        indicatif::ProgressDrawTarget::stderr(),
+    );
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{msg} [{bar:30}] {pos}/{len} ms simulated, {elapsed} (eta {eta})",
+        )
+        .expect("a valid template")
+        .progress_chars("=> "),
+    );
+    bar.set_message(what.to_string());
+    bar
+}
+
+fn stage_line(t: &rainbough::world::StageTimings) -> String {
+    format!(
+        "rain {:.3}, collide {:.3}, impacts {:.3}, water {:.3}, forces {:.3}, rods {:.3}, refit {:.3}, maps {:.3} ms",
+        t.rain * 1e3,
+        t.collide * 1e3,
+        t.impacts * 1e3,
+        t.water * 1e3,
+        t.forces * 1e3,
+        t.integrate * 1e3,
+        t.refit * 1e3,
+        t.maps * 1e3
+    )
+}
+
+fn bench_table1(args: &Table1Bench) -> Result<(), Failure> {
+    let bad = |m: String| -> Failure { anyhow::Error::new(BadInput(m)).into() };
+    for s in &args.scenes {
+        if !TABLE1_PAPER_FPS.iter().any(|c| c.0 == s) {
+            return Err(bad(format!(
+                "--scenes: no Table 1 scene {s:?} (expected table1-1, table1-2 or table1-3)"
+            )));
+        }
+    }
+    for &r in &args.resolutions {
+        if !(rainbough::leaf::MIN_RESOLUTION..=rainbough::leaf::MAX_RESOLUTION).contains(&r) {
+            return Err(bad(format!(
+                "--resolutions: {r} is outside {}..={}",
+                rainbough::leaf::MIN_RESOLUTION,
+                rainbough::leaf::MAX_RESOLUTION
+            )));
+        }
+    }
+    for &d in &args.densities {
+        if !(d.is_finite() && d >= 0.0) {
+            return Err(bad(format!(
+                "--densities: {d} is not a rate >= 0 drops per second"
+            )));
+        }
+    }
+    let options = window_options(&args.window, Some(args.preset.preset()))?;
+    let threads = rayon::current_num_threads();
+    out!(
+        "Table 1, {} preset, {threads} threads; {DENSITY_DEFINITION}",
+        match args.preset {
+            PresetArg::Paper => "paper",
+            PresetArg::Physical => "physical",
+        }
+    );
+    out!(
+        "frames of 1/30 s timed from simulated second {} to {}",
+        options.warmup_s,
+        options.warmup_s + options.measure_s
+    );
+    out!(
+        "{:<9} {:>5} {:>7} {:>10} {:>9} {:>8} {:>9}",
+        "scene",
+        "res",
+        "density",
+        "fps",
+        "paper",
+        "ratio",
+        "substeps"
+    );
+    let mut cells = Vec::new();
+    for scene in &args.scenes {
+        for &res in &args.resolutions {
+            for &density in &args.densities {
+                let bar = time_bar(
+                    options.warmup_s + options.measure_s,
+                    &format!("{scene} {res} {density}"),
+                );
+                let cell = table1_cell(scene, res, density, &options, |t| {
+                    bar.set_position((t * 1000.0).round() as u64);
+                })
+                .map_err(anyhow::Error::from)
+                .with_context(|| {
+                    format!("Table 1 cell {scene}, resolution {res}, density {density}")
+                })?;
+                bar.finish_and_clear();
+                out!(
+                    "{:<9} {:>5} {:>7} {:>10.1} {:>9} {:>8} {:>9.0}",
+                    cell.scene,
+                    cell.resolution,
+                    cell.density,
+                    cell.fps,
+                    cell.paper_fps.map_or("-".into(), |p| format!("{p:.2}")),
+                    cell.ratio.map_or("-".into(), |r| format!("{r:.0}x")),
+                    cell.detail.rod_substeps_per_frame
+                );
+                out!(
+                    "    per frame: {}",
+                    stage_line(&cell.detail.stages_per_frame)
+                );
+                cells.push(cell);
+            }
+        }
+    }
+    if args.window.json {
+        let v = serde_json::json!({
+            "cells": cells.iter().map(|c| serde_json::json!({
+                "scene": c.scene,
+                "resolution": c.resolution,
+                "density": c.density,
+                "fps": c.fps,
+                "paper_fps": c.paper_fps,
+                "ratio": c.ratio,
+                "integrator": c.detail.integrator.name(),
+                "rod_substeps_per_frame": c.detail.rod_substeps_per_frame,
+                "stages_per_frame_s": c.detail.stages_per_frame,
+            })).collect::<Vec<_>>(),
+            "threads": threads,
+            "preset": match args.preset { PresetArg::Paper => "paper", PresetArg::Physical => "physical" },
+            "definition": DENSITY_DEFINITION,
+        });
+        out!("{v}");
+    }
+    Ok(())
+}
+
+fn bench_tree(args: &TreeBench) -> Result<(), Failure> {
+    let bad = |m: String| -> Failure { anyhow::Error::new(BadInput(m)).into() };
+    if args.leaves == 0 || args.leaves > 100_000 {
+        return Err(bad(format!(
+            "--leaves {}: expected 1 to 100000",
+            args.leaves
+        )));
+    }
+    if !(args.density.is_finite() && args.density >= 0.0) {
+        return Err(bad(format!(
+            "--density {}: expected drops per second >= 0",
+            args.density
+        )));
+    }
+    if !(rainbough::leaf::MIN_RESOLUTION..=rainbough::leaf::MAX_RESOLUTION)
+        .contains(&args.resolution)
+    {
+        return Err(bad(format!(
+            "--resolution {}: expected {}..={}",
+            args.resolution,
+            rainbough::leaf::MIN_RESOLUTION,
+            rainbough::leaf::MAX_RESOLUTION
+        )));
+    }
+    let options = window_options(&args.window, args.preset.map(PresetArg::preset))?;
+    let scene = tree_scene(args.leaves).map_err(anyhow::Error::from)?;
+    let bar = time_bar(options.warmup_s + options.measure_s, "tree");
+    let r = frame_rate(
+        &scene,
+        "built-in scene tree",
+        args.resolution,
+        args.density,
+        &options,
+        |t| bar.set_position((t * 1000.0).round() as u64),
+    )
+    .map_err(anyhow::Error::from)
+    .context("tree benchmark")?;
+    bar.finish_and_clear();
+    let peak = peak_memory_bytes();
+    let threads = rayon::current_num_threads();
+    out!(
+        "tree: {} leaves at {} cells a side, {} drops per second, {} preset, {}, {threads} threads",
+        r.leaves,
+        r.resolution,
+        r.density,
+        match r.preset {
+            rainbough::scene::Preset::Paper => "paper",
+            rainbough::scene::Preset::Physical => "physical",
+        },
+        r.integrator.name()
+    );
+    out!("  {DENSITY_DEFINITION}");
+    out!(
+        "  {:.1} frames per second ({} frames of 1/30 s in {:.2} s, simulated seconds {} to {})",
+        r.fps,
+        r.frames,
+        r.wall_s,
+        options.warmup_s,
+        options.warmup_s + options.measure_s
+    );
+    out!(
+        "  peak memory {}",
+        peak.map_or("unknown".into(), |b| format!(
+            "{:.1} MiB",
+            b as f64 / (1 << 20) as f64
+        ))
+    );
+    out!("  per frame: {}", stage_line(&r.stages_per_frame));
+    out!(
+        "  {:.1} impacts per frame, {} drops on leaves at the end, {:.0} rod substeps per frame",
+        r.impacts_per_frame,
+        r.drops_on_leaves,
+        r.rod_substeps_per_frame
+    );
+    if args.window.json {
+        let mut v = serde_json::to_value(&r).expect("results serialise");
+        v["peak_memory_bytes"] = serde_json::json!(peak);
+        v["threads"] = serde_json::json!(threads);
+        v["definition"] = serde_json::json!(DENSITY_DEFINITION);
         out!("{v}");
     }
     Ok(())

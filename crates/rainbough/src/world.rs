@@ -186,6 +186,8 @@ pub struct World {
     pub rain: Rain,
     /// The water on each leaf.
     pub water: Vec<LeafWater>,
+    /// Rod integration substeps taken since the world was built.
+    pub rod_substeps: u64,
     /// Each leaf's height, normal and wetness maps, as of the last frame.
     pub maps: Vec<LeafMaps>,
     /// Drops each leaf has caught.
@@ -394,6 +396,7 @@ impl World {
         Ok(Self {
             rain,
             water: vec![LeafWater::default(); leaves.len()],
+            rod_substeps: 0,
             maps: leaves
                 .iter()
                 .map(|l| LeafMaps::new(templates[l.template].params.resolution))
@@ -664,7 +667,8 @@ impl World {
         }
         let t5 = Instant::now();
         // 6. Integrate, then move the collision geometry.
-        self.rods.step(dt)?;
+        let stats = self.rods.step(dt)?;
+        self.rod_substeps += u64::from(stats.substeps);
         let t6 = Instant::now();
         self.refit();
         let t7 = Instant::now();
@@ -743,10 +747,7 @@ impl World {
         let now = self.time();
         for (k, maps) in self.maps.iter_mut().enumerate() {
             let water = &self.water[k];
-            if water.drops.is_empty()
-                && water.trace_tiles().next().is_none()
-                && maps.tile_count() == 0
-            {
+            if water.drops.is_empty() && !water.has_traces() && maps.tile_count() == 0 {
                 continue;
             }
             let template = &self.templates[self.leaves[k].template];

@@ -480,8 +480,7 @@ fn water_input_errors_name_the_field() {
 
 /// The maps kept up to date frame by frame (tiles, redone only where the
 /// water is or was) must hold exactly what building them from scratch
-/// gives: heights and normals bit for bit, and wetness to within the
-/// tracking floor (half an 8-bit step) where a tile stopped fading.
+/// gives: heights and normals bit for bit, and wetness to `f32` rounding.
 #[test]
 fn maps_kept_up_to_date_match_maps_built_from_scratch() {
     let mut scene: Scene = builtin("default").unwrap();
@@ -510,7 +509,7 @@ fn maps_kept_up_to_date_match_maps_built_from_scratch() {
                     let w = water.wetness(template, &world.scene.water, i, j, now);
                     let e = (f64::from(maps.wetness(i, j)) - w).abs();
                     worst_wet = worst_wet.max(e);
-                    assert!(e <= 0.5 / 255.0 + 1e-6, "leaf {k} cell ({i}, {j}): {e}");
+                    assert!(e <= 1e-6, "leaf {k} cell ({i}, {j}): {e}");
                     cells += 1;
                     wet_cells += usize::from(w > 0.0);
                 }

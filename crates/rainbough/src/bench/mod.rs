@@ -3,3 +3,4 @@
 
 pub mod rain;
 pub mod rod;
+pub mod speed;

@@ -294,8 +294,8 @@ pub(crate) const TILE: usize = 16;
 /// then from the drop's centre, in cells.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct TraceCell {
-    time: f32,
-    cells: u8,
+    pub(crate) time: f32,
+    pub(crate) cells: u8,
 }
 
 impl TraceCell {
@@ -307,11 +307,6 @@ impl TraceCell {
         let t = (now - f64::from(self.time)).max(0.0);
         params.trace_decay_time.powf(t) * params.trace_decay_cell.powi(i32::from(self.cells))
     }
-
-    /// When the water last covered it, s (minus infinity if never).
-    pub(crate) fn time(self) -> f64 {
-        f64::from(self.time)
-    }
 }
 
 const DRY: TraceCell = TraceCell {
@@ -319,12 +314,20 @@ const DRY: TraceCell = TraceCell {
     cells: u8::MAX,
 };
 
+/// A tile of wet-trace cells and the last time water covered any of them.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct TraceTile {
+    pub(crate) cells: [TraceCell; TILE * TILE],
+    /// Passes of water over the tile so far (wrapping).
+    pub(crate) stamps: u32,
+}
+
 /// The water on one leaf.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct LeafWater {
     /// Drops on the leaf and hanging from it.
     pub drops: Vec<LeafDrop>,
-    traces: BTreeMap<u32, Box<[TraceCell; TILE * TILE]>>,
+    traces: BTreeMap<u32, Box<TraceTile>>,
 }
 
 /// The surface at plane point `q`: the point, its tangent vectors along x
@@ -401,11 +404,14 @@ impl LeafWater {
                 let (i, j) = (i as usize, j as usize);
                 let c = (di.abs().max(dj.abs())).min(254) as u8;
                 let key = ((j / TILE) * tiles_per_row + i / TILE) as u32;
-                let tile = self
-                    .traces
-                    .entry(key)
-                    .or_insert_with(|| Box::new([DRY; TILE * TILE]));
-                let cell = &mut tile[(j % TILE) * TILE + i % TILE];
+                let tile = self.traces.entry(key).or_insert_with(|| {
+                    Box::new(TraceTile {
+                        cells: [DRY; TILE * TILE],
+                        stamps: 0,
+                    })
+                });
+                tile.stamps = tile.stamps.wrapping_add(1);
+                let cell = &mut tile.cells[(j % TILE) * TILE + i % TILE];
                 // Keep whichever pass leaves it wetter: both fade alike.
                 let new = TraceCell {
                     time: now as f32,
@@ -438,7 +444,7 @@ impl LeafWater {
         let Some(tile) = self.traces.get(&key) else {
             return 0.0;
         };
-        tile[(j % TILE) * TILE + i % TILE].wetness(params, now)
+        tile.cells[(j % TILE) * TILE + i % TILE].wetness(params, now)
     }
 
     /// Cells ever wetted.
@@ -446,14 +452,19 @@ impl LeafWater {
     pub fn traced_cells(&self) -> usize {
         self.traces
             .values()
-            .map(|t| t.iter().filter(|c| c.time != f32::NEG_INFINITY).count())
+            .map(|t| {
+                t.cells
+                    .iter()
+                    .filter(|c| c.time != f32::NEG_INFINITY)
+                    .count()
+            })
             .sum()
     }
 
     /// Bytes held by the wet traces.
     #[must_use]
     pub fn trace_bytes(&self) -> usize {
-        self.traces.len() * (std::mem::size_of::<[TraceCell; TILE * TILE]>() + 32)
+        self.traces.len() * (std::mem::size_of::<TraceTile>() + 32)
     }
 
     /// Volume on the leaf (not hanging), m^3.
@@ -906,8 +917,18 @@ impl LeafWater {
 
     /// The wet-trace tiles: key `(j / 16) * ceil(N / 16) + i / 16`, cells
     /// row by row.
-    pub(crate) fn trace_tiles(&self) -> impl Iterator<Item = (u32, &[TraceCell; TILE * TILE])> {
+    pub(crate) fn trace_tiles(&self) -> impl Iterator<Item = (u32, &TraceTile)> {
         self.traces.iter().map(|(k, t)| (*k, &**t))
+    }
+
+    /// Whether tile `key` holds a wet trace.
+    pub(crate) fn has_trace_tile(&self, key: u32) -> bool {
+        self.traces.contains_key(&key)
+    }
+
+    /// Whether any wet trace exists.
+    pub(crate) fn has_traces(&self) -> bool {
+        !self.traces.is_empty()
     }
 
     /// A drop and its tail, as (plane position, volume): sub-drops of

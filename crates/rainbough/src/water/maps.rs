@@ -10,8 +10,10 @@
 //!   tilts); a missing tile is dry and flat;
 //! - heights and normals are redone only in the tiles water covers now or
 //!   covered at the last update;
-//! - wetness is redone only in trace tiles that are still fading: once a
-//!   tile's newest trace has faded below [`WETNESS_FLOOR`] it is frozen.
+//! - wetness `zeta^(now - t) eta^c` fades everywhere at once, so each cell
+//!   keeps the factor `zeta^(t_ref - t) eta^c`, redone only where water
+//!   passed since the last update, and a read multiplies it by the leaf's
+//!   `zeta^(now - t_ref)`.
 
 use std::collections::{BTreeMap, BTreeSet};
 
@@ -20,9 +22,9 @@ use glam::DVec3;
 use super::leaf::{LeafWater, TILE, WaterParams};
 use crate::leaf::LeafTemplate;
 
-/// Wetness below which a trace tile stops being updated: half a step of
-/// an 8-bit texture.
-pub const WETNESS_FLOOR: f64 = 0.5 / 255.0;
+/// The stored wetness factors are rebased when `zeta^(now - t_ref)` would
+/// leave `[e^-20, e^20]`, well inside `f32`.
+const REBASE_LOG: f64 = 20.0;
 
 const CELLS: usize = TILE * TILE;
 
@@ -33,9 +35,10 @@ const FLAT: [f32; 3] = [0.0, 0.0, 1.0];
 struct MapTile {
     height: [f32; CELLS],
     normal: [[f32; 3]; CELLS],
+    /// Wetness over `zeta^(now - t_ref)` (see [`LeafMaps::update`]).
     wetness: [f32; CELLS],
-    /// Whether wetness still fades here.
-    fading: bool,
+    /// The trace tile's pass count `wetness` was filled at.
+    stamps_seen: Option<u32>,
 }
 
 impl Default for MapTile {
@@ -44,7 +47,7 @@ impl Default for MapTile {
             height: [0.0; CELLS],
             normal: [FLAT; CELLS],
             wetness: [0.0; CELLS],
-            fading: false,
+            stamps_seen: None,
         }
     }
 }
@@ -57,8 +60,10 @@ pub struct LeafMaps {
     tiles: BTreeMap<u32, Box<MapTile>>,
     /// Tiles that held water at the last update.
     wet_now: BTreeSet<u32>,
-    /// Scratch: tiles stamped in this update.
-    stamped: BTreeSet<u32>,
+    /// Reference time of the stored wetness factors, s.
+    t_ref: f64,
+    /// `zeta^(t - t_ref)` at the last update.
+    scale: f32,
 }
 
 impl LeafMaps {
@@ -67,6 +72,7 @@ impl LeafMaps {
     pub fn new(n: usize) -> Self {
         Self {
             n,
+            scale: 1.0,
             ..Self::default()
         }
     }
@@ -107,7 +113,9 @@ impl LeafMaps {
     #[must_use]
     pub fn wetness(&self, i: usize, j: usize) -> f32 {
         let (k, c) = self.key(i, j);
-        self.tiles.get(&k).map_or(0.0, |t| t.wetness[c])
+        self.tiles
+            .get(&k)
+            .map_or(0.0, |t| t.wetness[c] * self.scale)
     }
 
     /// Tiles allocated.
@@ -131,26 +139,36 @@ impl LeafMaps {
         now: f64,
     ) {
         debug_assert_eq!(self.n, template.params.resolution);
-        // Heights: clear where water was, stamp where it is.
-        for k in &self.wet_now {
-            if let Some(t) = self.tiles.get_mut(k) {
-                t.height = [0.0; CELLS];
-            }
-        }
-        let mut stamped = std::mem::take(&mut self.stamped);
-        stamped.clear();
+        // Heights where water is now, into scratch tiles.
         let per_row = self.tiles_per_row();
+        let mut fresh: BTreeMap<u32, Box<[f32; CELLS]>> = BTreeMap::new();
         water.for_each_cap_cell(template, params, |i, j, v| {
             let k = ((j / TILE) * per_row + i / TILE) as u32;
             let c = (j % TILE) * TILE + i % TILE;
-            let tile = self.tiles.entry(k).or_default();
-            tile.height[c] = tile.height[c].max(v);
-            stamped.insert(k);
+            let h = fresh.entry(k).or_insert_with(|| Box::new([0.0; CELLS]));
+            h[c] = h[c].max(v);
         });
-        // Normals: in every tile whose heights changed and its neighbours.
+        // Tiles whose heights changed: water arrived, moved or left.
+        let mut changed = Vec::new();
+        for (&k, h) in &fresh {
+            let tile = self.tiles.entry(k).or_default();
+            if tile.height != **h {
+                tile.height = **h;
+                changed.push(k);
+            }
+        }
+        for &k in &self.wet_now {
+            if !fresh.contains_key(&k)
+                && let Some(tile) = self.tiles.get_mut(&k)
+            {
+                tile.height = [0.0; CELLS];
+                changed.push(k);
+            }
+        }
+        // Normals: in every changed tile and its neighbours.
         let mut redo: BTreeSet<u32> = BTreeSet::new();
         let rows = self.n.div_ceil(TILE) as i64;
-        for &k in self.wet_now.iter().chain(&stamped) {
+        for &k in &changed {
             let (ti, tj) = ((k as usize % per_row) as i64, (k as usize / per_row) as i64);
             for dj in -1..=1 {
                 for di in -1..=1 {
@@ -163,60 +181,101 @@ impl LeafMaps {
         }
         let p = &template.params;
         let (cx, cy) = (p.length / self.n as f64, p.width / self.n as f64);
+        let mut flat_tiles = Vec::new();
         for &k in &redo {
-            let (ti, tj) = (k as usize % per_row, k as usize / per_row);
-            let mut normal = [FLAT; CELLS];
-            let mut flat = true;
-            for c in 0..CELLS {
-                let (i, j) = (ti * TILE + c % TILE, tj * TILE + c / TILE);
-                if i >= self.n || j >= self.n {
+            let (normal, flat) = self.tile_normals(k, cx, cy);
+            if flat {
+                flat_tiles.push(k);
+                if !self.tiles.contains_key(&k) {
                     continue;
                 }
-                normal[c] = self.normal_at(i, j, cx, cy);
-                flat &= normal[c] == FLAT;
-            }
-            if flat && !self.tiles.contains_key(&k) {
-                continue;
             }
             self.tiles.entry(k).or_default().normal = normal;
         }
-        // Wetness: the trace tiles still fading (and new ones).
-        for (k, cells) in water.trace_tiles() {
-            let newest = cells
-                .iter()
-                .map(|c| c.time())
-                .fold(f64::NEG_INFINITY, f64::max);
-            let tile = self.tiles.entry(k).or_default();
-            let fresh = params.trace_decay_time.powf((now - newest).max(0.0)) >= WETNESS_FLOOR;
-            if fresh || tile.fading {
-                for (w, cell) in tile.wetness.iter_mut().zip(cells.iter()) {
-                    *w = cell.wetness(params, now) as f32;
-                }
-            }
-            tile.fading = fresh;
+        let stamped: BTreeSet<u32> = fresh.keys().copied().collect();
+        // Wetness gamma = zeta^(now - t) eta^c is kept as the factor
+        // s = zeta^(t_ref - t) eta^c, which changes only where water passed
+        // since the last update; reading multiplies by zeta^(now - t_ref).
+        let ln_time = params.trace_decay_time.ln();
+        let ln_cell = params.trace_decay_cell.ln();
+        let rebase = ((now - self.t_ref) * ln_time).abs() > REBASE_LOG;
+        if rebase {
+            self.t_ref = now;
         }
-        // Drop tiles that are dry, flat and hold no trace.
-        let wet_tiles: BTreeSet<u32> = water.trace_tiles().map(|(k, _)| k).collect();
-        self.tiles.retain(|k, t| {
-            stamped.contains(k) || wet_tiles.contains(k) || t.normal.iter().any(|v| *v != FLAT)
-        });
-        std::mem::swap(&mut self.wet_now, &mut stamped);
-        self.stamped = stamped;
+        let t_ref = self.t_ref;
+        for (k, trace) in water.trace_tiles() {
+            let tile = self.tiles.entry(k).or_default();
+            if rebase || tile.stamps_seen != Some(trace.stamps) {
+                for (w, cell) in tile.wetness.iter_mut().zip(trace.cells.iter()) {
+                    *w = if cell.time == f32::NEG_INFINITY {
+                        0.0
+                    } else {
+                        ((t_ref - f64::from(cell.time)) * ln_time + f64::from(cell.cells) * ln_cell)
+                            .exp() as f32
+                    };
+                }
+                tile.stamps_seen = Some(trace.stamps);
+            }
+        }
+        self.scale = ((now - t_ref) * ln_time).exp() as f32;
+        // Drop tiles whose normals came out flat, that hold no water now
+        // and no trace.
+        for k in flat_tiles {
+            if !stamped.contains(&k) && !water.has_trace_tile(k) {
+                self.tiles.remove(&k);
+            }
+        }
+        self.wet_now = stamped;
     }
 
-    /// The normal at cell `(i, j)` from central differences of the heights
-    /// (edges clamped), exactly as [`LeafWater::height_map`] computes it.
-    fn normal_at(&self, i: usize, j: usize, cx: f64, cy: f64) -> [f32; 3] {
+    /// The normals of tile `k` from central differences of the heights
+    /// (grid edges clamped), exactly as [`LeafWater::height_map`] computes
+    /// them, and whether all are flat.
+    fn tile_normals(&self, k: u32, cx: f64, cy: f64) -> ([[f32; 3]; CELLS], bool) {
+        let per_row = self.tiles_per_row();
+        let (ti, tj) = (k as usize % per_row, k as usize / per_row);
         let n = self.n as isize;
-        let at = |i: isize, j: isize| -> f64 {
-            let i = i.clamp(0, n - 1) as usize;
-            let j = j.clamp(0, n - 1) as usize;
-            f64::from(self.height(i, j))
-        };
-        let (i, j) = (i as isize, j as isize);
-        let dx = (at(i + 1, j) - at(i - 1, j)) / (2.0 * cx);
-        let dy = (at(i, j + 1) - at(i, j - 1)) / (2.0 * cy);
-        let v = DVec3::new(-dx, -dy, 1.0).normalize();
-        [v.x as f32, v.y as f32, v.z as f32]
+        // The tile's heights with a border of one cell, edges clamped.
+        const W: usize = TILE + 2;
+        let mut patch = [0.0f64; W * W];
+        let (i0, j0) = ((ti * TILE) as isize - 1, (tj * TILE) as isize - 1);
+        let mut cached: Option<(u32, Option<&MapTile>)> = None;
+        for pj in 0..W {
+            for pi in 0..W {
+                let i = (i0 + pi as isize).clamp(0, n - 1) as usize;
+                let j = (j0 + pj as isize).clamp(0, n - 1) as usize;
+                let key = ((j / TILE) * per_row + i / TILE) as u32;
+                let tile = match cached {
+                    Some((ck, t)) if ck == key => t,
+                    _ => {
+                        let t = self.tiles.get(&key).map(|b| &**b);
+                        cached = Some((key, t));
+                        t
+                    }
+                };
+                patch[pj * W + pi] =
+                    tile.map_or(0.0, |t| f64::from(t.height[(j % TILE) * TILE + i % TILE]));
+            }
+        }
+        let mut out = [FLAT; CELLS];
+        let mut flat = true;
+        for c in 0..CELLS {
+            let (li, lj) = (c % TILE, c / TILE);
+            if ti * TILE + li >= self.n || tj * TILE + lj >= self.n {
+                continue;
+            }
+            let at = |di: isize, dj: isize| {
+                patch[(lj as isize + 1 + dj) as usize * W + (li as isize + 1 + di) as usize]
+            };
+            let dx = (at(1, 0) - at(-1, 0)) / (2.0 * cx);
+            let dy = (at(0, 1) - at(0, -1)) / (2.0 * cy);
+            if dx == 0.0 && dy == 0.0 {
+                continue;
+            }
+            let v = DVec3::new(-dx, -dy, 1.0).normalize();
+            out[c] = [v.x as f32, v.y as f32, v.z as f32];
+            flat = false;
+        }
+        (out, flat)
     }
 }
