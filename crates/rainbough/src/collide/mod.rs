@@ -126,6 +126,11 @@ pub struct Collider {
     pad: f64,
 }
 
+/// Bark triangles per entry of the top tree: consecutive triangles of a
+/// tube are neighbours, and testing a few more triangles per candidate is
+/// cheaper than keeping thousands of entries up to date every step.
+const BARK_CHUNK: usize = 16;
+
 fn aabb_of(points: impl IntoIterator<Item = DVec3>, pad: f64) -> Aabb {
     let mut lo = DVec3::splat(f64::INFINITY);
     let mut hi = DVec3::splat(f64::NEG_INFINITY);
@@ -215,11 +220,24 @@ impl Collider {
         for (i, &t) in self.leaf_template.iter().enumerate() {
             boxes.push(self.leaf_box(i, t));
         }
-        for tri in &self.bark_triangles {
-            boxes.push(aabb_of(
-                tri.iter()
-                    .flat_map(|&i| [self.bark_previous[i as usize], self.bark_now[i as usize]]),
-                self.pad,
+        // Bark triangles in chunks of consecutive ones (neighbours on the
+        // tube): each vertex's sweep box once, then their union per chunk.
+        let sweep: Vec<(DVec3, DVec3)> = self
+            .bark_previous
+            .iter()
+            .zip(&self.bark_now)
+            .map(|(a, b)| (a.min(*b), a.max(*b)))
+            .collect();
+        for chunk in self.bark_triangles.chunks(BARK_CHUNK) {
+            let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+            for &v in chunk.iter().flatten() {
+                let (a, b) = sweep[v as usize];
+                lo = lo.min(a);
+                hi = hi.max(b);
+            }
+            boxes.push(Aabb::new(
+                lo - DVec3::splat(self.pad),
+                hi + DVec3::splat(self.pad),
             ));
         }
         boxes
@@ -274,15 +292,22 @@ impl Collider {
         let mut best: Option<(f64, DVec3, Target)> = None;
         for k in self.top.intersect_aabb(&query) {
             let k = k as usize;
-            let hit = if k < leaves {
-                self.cast_leaf(templates, k, p0, p1)
+            if k < leaves {
+                if let Some(h) = self.cast_leaf(templates, k, p0, p1)
+                    && best.is_none_or(|b| h.0 < b.0)
+                {
+                    best = Some(h);
+                }
             } else {
-                self.cast_bark(k - leaves, p0, p1)
-            };
-            if let Some(h) = hit
-                && best.is_none_or(|b| h.0 < b.0)
-            {
-                best = Some(h);
+                let first = (k - leaves) * BARK_CHUNK;
+                let last = (first + BARK_CHUNK).min(self.bark_triangles.len());
+                for t in first..last {
+                    if let Some(h) = self.cast_bark(t, p0, p1)
+                        && best.is_none_or(|b| h.0 < b.0)
+                    {
+                        best = Some(h);
+                    }
+                }
             }
         }
         best
