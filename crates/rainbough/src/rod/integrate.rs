@@ -21,10 +21,10 @@
 //! `k h^2 + 2 c h < 4` and `c h < 2`, so the substep is the root of
 //! `lambda_K h^2 + 2 lambda_C h = 4`, times a safety factor.
 
-use glam::DVec3;
+use glam::{DMat3, DVec3};
 use serde::{Deserialize, Serialize};
 
-use super::solve::SparseLdl;
+use super::solve::BlockLdl;
 use super::{RodError, RodRoot, RodSystem};
 
 /// The time integrator of a rod system.
@@ -96,16 +96,17 @@ struct Implicit {
     node_block: Vec<usize>,
     /// Node of each block.
     block_node: Vec<usize>,
-    ap: Vec<usize>,
-    ai: Vec<usize>,
-    ax: Vec<f64>,
-    /// Per block: index in `ax` of the first row of each of its three
-    /// columns in its diagonal block.
-    diag_slot: Vec<[usize; 3]>,
-    /// Per spring: slots of its off-diagonal block (if both ends free).
-    off_slot: Vec<Option<[usize; 3]>>,
-    ldl: SparseLdl,
-    rhs: Vec<f64>,
+    /// The upper block triangle of the matrix, block CSC.
+    bp: Vec<usize>,
+    bi: Vec<usize>,
+    bx: Vec<DMat3>,
+    /// Per block: index in `bx` of its diagonal block.
+    diag_slot: Vec<usize>,
+    /// Per spring: index in `bx` of its off-diagonal block (if both ends
+    /// free).
+    off_slot: Vec<Option<usize>>,
+    ldl: BlockLdl,
+    rhs: Vec<DVec3>,
 }
 
 const NONE: usize = usize::MAX;
@@ -194,30 +195,15 @@ impl Implicit {
             c.sort_unstable();
             c.dedup();
         }
-        // Scalar CSC of the upper triangle.
-        let mut ap = vec![0usize];
-        let mut ai = Vec::new();
-        let mut block_start: Vec<Vec<(usize, [usize; 3])>> = vec![Vec::new(); nb];
-        for (j, rows) in cols.iter().enumerate() {
-            let mut starts: Vec<[usize; 3]> = vec![[0; 3]; rows.len()];
-            for c in 0..3 {
-                for (ri, &i) in rows.iter().enumerate() {
-                    starts[ri][c] = ai.len();
-                    let last = if i == j { c } else { 2 };
-                    for r in 0..=last {
-                        ai.push(3 * i + r);
-                    }
-                }
-                ap.push(ai.len());
-            }
-            block_start[j] = rows.iter().copied().zip(starts).collect();
+        // Block CSC of the upper triangle.
+        let mut bp = vec![0usize];
+        let mut bi = Vec::new();
+        for rows in &cols {
+            bi.extend_from_slice(rows);
+            bp.push(bi.len());
         }
-        let find = |i: usize, j: usize| -> [usize; 3] {
-            let list = &block_start[j];
-            let k = list
-                .binary_search_by_key(&i, |e| e.0)
-                .expect("block in pattern");
-            list[k].1
+        let find = |i: usize, j: usize| -> usize {
+            bp[j] + cols[j].binary_search(&i).expect("block in pattern")
         };
         let diag_slot = (0..nb).map(|j| find(j, j)).collect();
         let off_slot = (0..sys.springs.len())
@@ -229,29 +215,18 @@ impl Implicit {
                 (a != NONE && b != NONE).then(|| find(a.min(b), a.max(b)))
             })
             .collect();
-        let ldl = SparseLdl::symbolic(3 * nb, &ap, &ai);
-        let nnz = ai.len();
+        let ldl = BlockLdl::symbolic(nb, &bp, &bi);
+        let nnz = bi.len();
         Self {
             node_block,
             block_node,
-            ap,
-            ai,
-            ax: vec![0.0; nnz],
+            bp,
+            bi,
+            bx: vec![DMat3::ZERO; nnz],
             diag_slot,
             off_slot,
             ldl,
-            rhs: vec![0.0; 3 * nb],
-        }
-    }
-
-    /// Adds a symmetric 3x3 block to a diagonal block (upper part only).
-    #[inline]
-    fn add_diag(ax: &mut [f64], slot: [usize; 3], m: &glam::DMat3) {
-        for c in 0..3 {
-            let col = m.col(c);
-            for r in 0..=c {
-                ax[slot[c] + r] += col[r];
-            }
+            rhs: vec![DVec3::ZERO; nb],
         }
     }
 }
@@ -542,19 +517,14 @@ impl RodSystem {
         let mut f = std::mem::take(&mut self.scratch_forces);
         let strain = self.total_forces(&mut f);
         let mut sys = self.cache.implicit.take().expect("built above");
-        sys.ax.iter_mut().for_each(|a| *a = 0.0);
+        sys.bx.iter_mut().for_each(|a| *a = DMat3::ZERO);
         // Right-hand side h f, diagonal terms M + h c m + h^2 k_b + h d_b.
         for (blk, &i) in sys.block_node.iter().enumerate() {
             let diag = self.masses[i] * (1.0 + h * self.mass_damping[i])
                 + h * h * self.back_stiffness[i]
                 + h * self.back_damping[i];
-            Implicit::add_diag(
-                &mut sys.ax,
-                sys.diag_slot[blk],
-                &glam::DMat3::from_diagonal(DVec3::splat(diag)),
-            );
-            let rhs = h * f[i] - h * h * self.back_stiffness[i] * self.velocities[i];
-            sys.rhs[3 * blk..3 * blk + 3].copy_from_slice(&rhs.to_array());
+            sys.bx[sys.diag_slot[blk]] += DMat3::from_diagonal(DVec3::splat(diag));
+            sys.rhs[blk] = h * f[i] - h * h * self.back_stiffness[i] * self.velocities[i];
         }
         for s in 0..self.springs.len() {
             let (a, b) = (self.springs.a[s] as usize, self.springs.b[s] as usize);
@@ -564,28 +534,23 @@ impl RodSystem {
             }
             let (k_e, n) = self.springs.stiffness_block(s, &self.positions);
             let d = self.springs.damping[s];
-            let nn = glam::DMat3::from_cols(n * n.x, n * n.y, n * n.z);
+            let nn = DMat3::from_cols(n * n.x, n * n.y, n * n.z);
             let block = h * h * k_e + h * d * nn;
             // h^2 K v term: the spring's K_e (v_b - v_a) goes to a, minus to b.
             let kv = h * h * (k_e * (self.velocities[b] - self.velocities[a]));
-            for (blk, sign) in [(ba, 1.0), (bb, -1.0)] {
-                if blk != NONE {
-                    Implicit::add_diag(&mut sys.ax, sys.diag_slot[blk], &block);
-                    for c in 0..3 {
-                        sys.rhs[3 * blk + c] += sign * kv[c];
-                    }
-                }
+            if ba != NONE {
+                sys.bx[sys.diag_slot[ba]] += block;
+                sys.rhs[ba] += kv;
+            }
+            if bb != NONE {
+                sys.bx[sys.diag_slot[bb]] += block;
+                sys.rhs[bb] -= kv;
             }
             if let Some(slot) = sys.off_slot[s] {
-                for c in 0..3 {
-                    let col = block.col(c);
-                    for r in 0..3 {
-                        sys.ax[slot[c] + r] -= col[r];
-                    }
-                }
+                sys.bx[slot] -= block;
             }
         }
-        let factored = sys.ldl.factor(&sys.ap, &sys.ai, &sys.ax);
+        let factored = sys.ldl.factor(&sys.bp, &sys.bi, &sys.bx);
         if let Err(e) = factored {
             let time = self.time;
             self.cache.implicit = Some(sys);
@@ -601,7 +566,7 @@ impl RodSystem {
         let mut rhs = std::mem::take(&mut sys.rhs);
         sys.ldl.solve(&mut rhs);
         for (blk, &i) in sys.block_node.iter().enumerate() {
-            let dv = DVec3::new(rhs[3 * blk], rhs[3 * blk + 1], rhs[3 * blk + 2]);
+            let dv = rhs[blk];
             self.velocities[i] += dv;
             self.positions[i] += h * self.velocities[i];
         }

@@ -1,41 +1,49 @@
-//! Sparse LDL^T factorisation of the symmetric matrices of implicit steps.
+//! Sparse block LDL^T factorisation of the symmetric matrices of implicit
+//! steps.
 //!
 //! The backward Euler step solves `(M + h D + h^2 K) dv = rhs`, a symmetric
-//! positive definite system with the fixed sparsity of the spring graph.
-//! The pattern is analysed once (elimination tree and column counts, as in
-//! T. A. Davis, "Algorithm 849: a concise sparse Cholesky factorization
-//! package", ACM TOMS 31(4), 2005) and each step only refactors the values.
-//! The caller supplies the elimination order through its numbering: rods are
-//! numbered from their tips to their roots and children before parents, so
-//! a branched system factors without fill outside each rod's band.
+//! positive definite system with the fixed sparsity of the spring graph,
+//! in 3 x 3 blocks (one per pair of coupled nodes). The pattern is analysed
+//! once (elimination tree and column counts, as in T. A. Davis, "Algorithm
+//! 849: a concise sparse Cholesky factorization package", ACM TOMS 31(4),
+//! 2005, here over blocks) and each step only refactors the values:
+//! `A = L D L^T` with `L` unit block lower triangular and `D` block
+//! diagonal. Working on 3 x 3 blocks rather than scalars does the same
+//! arithmetic with a ninth of the index work. The caller supplies the
+//! elimination order through its numbering: rods are numbered from their
+//! tips to their roots and children before parents, so a branched system
+//! factors without fill outside each rod's band.
 //!
-//! The matrix is given as its upper triangle in compressed sparse column
-//! form: column `j` holds rows `i <= j`, sorted, diagonal included.
+//! The matrix is given as its upper block triangle in compressed sparse
+//! column form: block column `j` holds block rows `i <= j`, sorted,
+//! diagonal included; the block `(i, j)` is `A_ij`.
+
+use glam::{DMat3, DVec3};
 
 /// Pivots below this share of the largest diagonal entry of the matrix
 /// mean the matrix is not positive definite to working precision.
 const PIVOT_TOLERANCE: f64 = 1e-14;
 
-/// A symbolic and numeric sparse LDL^T factorisation.
+/// A symbolic and numeric sparse block LDL^T factorisation.
 #[derive(Clone, Debug, Default)]
-pub struct SparseLdl {
+pub struct BlockLdl {
     n: usize,
     parent: Vec<usize>,
     lp: Vec<usize>,
     li: Vec<usize>,
-    lx: Vec<f64>,
-    d: Vec<f64>,
+    lx: Vec<DMat3>,
+    d_inv: Vec<DMat3>,
     // scratch
     lnz: Vec<usize>,
     flag: Vec<usize>,
     pattern: Vec<usize>,
-    y: Vec<f64>,
+    y: Vec<DMat3>,
 }
 
 /// The factorisation met a pivot that is not positive.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct NotPositiveDefinite {
-    /// Column of the failing pivot.
+    /// Scalar column of the failing pivot.
     pub column: usize,
     /// Its value.
     pub pivot: f64,
@@ -43,16 +51,28 @@ pub struct NotPositiveDefinite {
 
 const NONE: usize = usize::MAX;
 
-impl SparseLdl {
-    /// Analyses the pattern `(ap, ai)` of an `n x n` upper triangle.
+/// The pivots of the LDL^T factorisation of a symmetric 3 x 3 matrix.
+fn pivots(m: &DMat3) -> [f64; 3] {
+    let (a, b, c) = (m.x_axis.x, m.y_axis.x, m.z_axis.x);
+    let (e, f, i) = (m.y_axis.y, m.z_axis.y, m.z_axis.z);
+    let p0 = a;
+    let p1 = e - b * b / p0;
+    let q = f - c * b / p0;
+    let p2 = i - c * c / p0 - q * q / p1;
+    [p0, p1, p2]
+}
+
+impl BlockLdl {
+    /// Analyses the pattern `(bp, bi)` of an upper block triangle of `n`
+    /// block columns.
     #[must_use]
-    pub fn symbolic(n: usize, ap: &[usize], ai: &[usize]) -> Self {
+    pub fn symbolic(n: usize, bp: &[usize], bi: &[usize]) -> Self {
         let mut parent = vec![NONE; n];
         let mut lnz = vec![0usize; n];
         let mut flag = vec![NONE; n];
         for k in 0..n {
             flag[k] = k;
-            for &row in &ai[ap[k]..ap[k + 1]] {
+            for &row in &bi[bp[k]..bp[k + 1]] {
                 let mut i = row;
                 if i >= k {
                     continue;
@@ -79,42 +99,48 @@ impl SparseLdl {
             parent,
             lp,
             li: vec![0; nnz],
-            lx: vec![0.0; nnz],
-            d: vec![0.0; n],
+            lx: vec![DMat3::ZERO; nnz],
+            d_inv: vec![DMat3::ZERO; n],
             lnz,
             flag,
             pattern: vec![0; n],
-            y: vec![0.0; n],
+            y: vec![DMat3::ZERO; n],
         }
     }
 
-    /// Factors the values `ax` (same pattern as the symbolic analysis).
+    /// Factors the values `bx` (same pattern as the symbolic analysis).
     pub fn factor(
         &mut self,
-        ap: &[usize],
-        ai: &[usize],
-        ax: &[f64],
+        bp: &[usize],
+        bi: &[usize],
+        bx: &[DMat3],
     ) -> Result<(), NotPositiveDefinite> {
         let n = self.n;
         let mut max_diag = 0.0f64;
         for k in 0..n {
-            // Column k, last entry is the diagonal.
-            if let Some(&v) = ax[ap[k]..ap[k + 1]].last() {
-                max_diag = max_diag.max(v.abs());
+            // Block column k, last block is the diagonal.
+            if let Some(m) = bx[bp[k]..bp[k + 1]].last() {
+                max_diag = max_diag
+                    .max(m.x_axis.x.abs())
+                    .max(m.y_axis.y.abs())
+                    .max(m.z_axis.z.abs());
             }
         }
         let tol = PIVOT_TOLERANCE * max_diag;
         for k in 0..n {
-            self.y[k] = 0.0;
+            // Y = the block column of A above the diagonal, solved against
+            // L in elimination-tree order (its pattern: the reach of the
+            // column's rows).
+            self.y[k] = DMat3::ZERO;
             let mut top = n;
             self.flag[k] = k;
             self.lnz[k] = 0;
-            for p in ap[k]..ap[k + 1] {
-                let mut i = ai[p];
+            for p in bp[k]..bp[k + 1] {
+                let mut i = bi[p];
                 if i > k {
                     continue;
                 }
-                self.y[i] += ax[p];
+                self.y[i] += bx[p];
                 let mut len = 0;
                 while self.flag[i] != k {
                     self.pattern[len] = i;
@@ -128,36 +154,44 @@ impl SparseLdl {
                     self.pattern[top] = self.pattern[len];
                 }
             }
-            self.d[k] = self.y[k];
-            self.y[k] = 0.0;
+            let mut d = self.y[k];
+            self.y[k] = DMat3::ZERO;
             while top < n {
                 let i = self.pattern[top];
                 top += 1;
                 let yi = self.y[i];
-                self.y[i] = 0.0;
+                self.y[i] = DMat3::ZERO;
                 let start = self.lp[i];
                 let end = start + self.lnz[i];
                 for p in start..end {
-                    self.y[self.li[p]] -= self.lx[p] * yi;
+                    let r = self.li[p];
+                    self.y[r] -= self.lx[p] * yi;
                 }
-                let l_ki = yi / self.d[i];
-                self.d[k] -= l_ki * yi;
+                // L_ki = Y_i^T D_i^-1, and D_k -= L_ki Y_i.
+                let l_ki = yi.transpose() * self.d_inv[i];
+                d -= l_ki * yi;
                 self.li[end] = k;
                 self.lx[end] = l_ki;
                 self.lnz[i] += 1;
             }
-            if self.d[k].is_nan() || self.d[k] <= tol {
-                return Err(NotPositiveDefinite {
-                    column: k,
-                    pivot: self.d[k],
-                });
+            // D_k is symmetric up to rounding: use its mean with its
+            // transpose.
+            let d = (d + d.transpose()) * 0.5;
+            for (c, pivot) in pivots(&d).into_iter().enumerate() {
+                if pivot.is_nan() || pivot <= tol {
+                    return Err(NotPositiveDefinite {
+                        column: 3 * k + c,
+                        pivot,
+                    });
+                }
             }
+            self.d_inv[k] = d.inverse();
         }
         Ok(())
     }
 
     /// Solves `L D L^T x = b` in place.
-    pub fn solve(&self, b: &mut [f64]) {
+    pub fn solve(&self, b: &mut [DVec3]) {
         let n = self.n;
         for j in 0..n {
             let bj = b[j];
@@ -166,12 +200,12 @@ impl SparseLdl {
             }
         }
         for j in 0..n {
-            b[j] /= self.d[j];
+            b[j] = self.d_inv[j] * b[j];
         }
         for j in (0..n).rev() {
             let mut bj = b[j];
             for p in self.lp[j]..self.lp[j + 1] {
-                bj -= self.lx[p] * b[self.li[p]];
+                bj -= self.lx[p].transpose() * b[self.li[p]];
             }
             b[j] = bj;
         }
@@ -182,56 +216,78 @@ impl SparseLdl {
 mod tests {
     use super::*;
 
-    /// Upper-triangle CSC of a dense symmetric matrix.
-    fn csc_upper(a: &[Vec<f64>]) -> (Vec<usize>, Vec<usize>, Vec<f64>) {
-        let n = a.len();
-        let (mut ap, mut ai, mut ax) = (vec![0], vec![], vec![]);
+    /// Upper block triangle, block CSC, of a dense symmetric matrix of
+    /// `3 n` rows.
+    fn csc_upper(a: &[Vec<f64>]) -> (Vec<usize>, Vec<usize>, Vec<DMat3>) {
+        let n = a.len() / 3;
+        let block = |i: usize, j: usize| {
+            DMat3::from_cols_array_2d(&std::array::from_fn(|c| {
+                std::array::from_fn(|r| a[3 * i + r][3 * j + c])
+            }))
+        };
+        let (mut bp, mut bi, mut bx) = (vec![0], vec![], vec![]);
         for j in 0..n {
-            for (i, row) in a.iter().enumerate().take(j + 1) {
-                if row[j] != 0.0 {
-                    ai.push(i);
-                    ax.push(row[j]);
+            for i in 0..=j {
+                let m = block(i, j);
+                if m != DMat3::ZERO {
+                    bi.push(i);
+                    bx.push(m);
                 }
             }
-            ap.push(ai.len());
+            bp.push(bi.len());
         }
-        (ap, ai, ax)
+        (bp, bi, bx)
     }
 
     #[test]
     fn solves_a_sparse_spd_system() {
-        // A 1D Laplacian plus a long-range coupling: exercises fill-in.
+        // A 1D Laplacian over 3 n unknowns plus a long-range coupling:
+        // exercises fill-in and full 3 x 3 blocks.
         let n = 12;
-        let mut a = vec![vec![0.0; n]; n];
-        for i in 0..n {
+        let m = 3 * n;
+        let mut a = vec![vec![0.0; m]; m];
+        for i in 0..m {
             a[i][i] = 4.0;
-            if i + 1 < n {
+            if i + 1 < m {
                 a[i][i + 1] = -1.0;
                 a[i + 1][i] = -1.0;
             }
+            if i + 4 < m {
+                a[i][i + 4] = 0.3;
+                a[i + 4][i] = 0.3;
+            }
         }
-        a[0][n - 1] = 0.5;
-        a[n - 1][0] = 0.5;
-        let (ap, ai, ax) = csc_upper(&a);
-        let mut ldl = SparseLdl::symbolic(n, &ap, &ai);
-        ldl.factor(&ap, &ai, &ax).unwrap();
-        let x_true: Vec<f64> = (0..n).map(|i| (i as f64).sin() + 0.3).collect();
-        let mut b: Vec<f64> = (0..n)
-            .map(|i| (0..n).map(|j| a[i][j] * x_true[j]).sum())
+        a[0][m - 1] = 0.5;
+        a[m - 1][0] = 0.5;
+        let (bp, bi, bx) = csc_upper(&a);
+        let mut ldl = BlockLdl::symbolic(n, &bp, &bi);
+        ldl.factor(&bp, &bi, &bx).unwrap();
+        let x_true: Vec<f64> = (0..m).map(|i| (i as f64).sin() + 0.3).collect();
+        let b: Vec<f64> = (0..m)
+            .map(|i| (0..m).map(|j| a[i][j] * x_true[j]).sum())
             .collect();
+        let mut b: Vec<DVec3> = b.chunks(3).map(DVec3::from_slice).collect();
         ldl.solve(&mut b);
-        for (x, t) in b.iter().zip(&x_true) {
-            assert!((x - t).abs() < 1e-12, "{x} vs {t}");
+        for (k, x) in b.iter().enumerate() {
+            for c in 0..3 {
+                let t = x_true[3 * k + c];
+                assert!((x[c] - t).abs() < 1e-12, "{} vs {t}", x[c]);
+            }
         }
     }
 
     #[test]
     fn rejects_an_indefinite_matrix() {
-        let a = vec![vec![1.0, 2.0], vec![2.0, 1.0]];
-        let (ap, ai, ax) = csc_upper(&a);
-        let mut ldl = SparseLdl::symbolic(2, &ap, &ai);
-        let err = ldl.factor(&ap, &ai, &ax).unwrap_err();
-        assert_eq!(err.column, 1);
+        let mut a = vec![vec![0.0; 6]; 6];
+        for (i, row) in a.iter_mut().enumerate() {
+            row[i] = 1.0;
+        }
+        a[1][4] = 2.0;
+        a[4][1] = 2.0;
+        let (bp, bi, bx) = csc_upper(&a);
+        let mut ldl = BlockLdl::symbolic(2, &bp, &bi);
+        let err = ldl.factor(&bp, &bi, &bx).unwrap_err();
+        assert_eq!(err.column, 4);
         assert!(err.pivot < 0.0);
     }
 }
