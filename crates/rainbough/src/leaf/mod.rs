@@ -46,6 +46,11 @@ const MIN_SPREAD: f64 = 0.05;
 /// the petiole's stiffest spring, so the leaf moves as a rigid plate.
 const JOINT_STIFFNESS_FACTOR: f64 = 10.0;
 
+/// Most share of a blade's mass carried by the nodes of its petiole's tip
+/// ring (less where the blade's spread along the vein is too small for
+/// the blade nodes to keep its second moment).
+const TIP_RING_SHARE: f64 = 0.1;
+
 /// Procedural leaf outlines.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -406,16 +411,38 @@ impl Leaf {
             rotation: DQuat::from_mat3(&DMat3::from_cols(vein, across, normal)).normalize(),
         };
         let m = template.mass;
+        // A share of the blade's mass rides on the petiole's tip ring (part
+        // of the same rigid plate): the ring's nodes are then not a few
+        // milligrams tied to the blade by the joint's stiff links, which
+        // would set the explicit integrators' step. The three blade nodes
+        // carry the rest, placed so that mass, centre and second moments in
+        // the blade's plane stay the blade's own.
+        let ring_nodes = system.ring_nodes(ring)?;
+        let ring_local: Vec<DVec3> = ring_nodes
+            .iter()
+            .map(|n| rest_frame.inverse_transform_point(system.positions()[n.0 as usize]))
+            .collect();
+        let (sx2, cx2) = (m.sigma_x * m.sigma_x, m.centre_x * m.centre_x);
+        let share = TIP_RING_SHARE.min(0.5 * sx2 / (sx2 + cx2));
+        let ring_mass = share * m.mass / 3.0;
+        let blade = m.mass - 3.0 * ring_mass;
+        let ring_x: f64 = ring_local.iter().map(|p| p.x).sum();
+        let ring_xx: f64 = ring_local.iter().map(|p| p.x * p.x).sum();
+        let ring_yy: f64 = ring_local.iter().map(|p| p.y * p.y).sum();
+        let cx = (m.mass * m.centre_x - ring_mass * ring_x) / blade;
+        let sx = ((m.mass * (cx2 + sx2) - ring_mass * ring_xx) / blade - cx * cx)
+            .max(0.25 * sx2)
+            .sqrt();
+        let sy = ((m.mass * m.sigma_y * m.sigma_y - ring_mass * ring_yy) / blade)
+            .max(0.25 * m.sigma_y * m.sigma_y)
+            .sqrt();
+        for n in ring_nodes {
+            system.add_node_mass(n, ring_mass)?;
+        }
         let local = [
-            (DVec3::new(m.centre_x + m.sigma_x, 0.0, 0.0), 0.5 * m.mass),
-            (
-                DVec3::new(m.centre_x - m.sigma_x, 2f64.sqrt() * m.sigma_y, 0.0),
-                0.25 * m.mass,
-            ),
-            (
-                DVec3::new(m.centre_x - m.sigma_x, -(2f64.sqrt()) * m.sigma_y, 0.0),
-                0.25 * m.mass,
-            ),
+            (DVec3::new(cx + sx, 0.0, 0.0), 0.5 * blade),
+            (DVec3::new(cx - sx, 2f64.sqrt() * sy, 0.0), 0.25 * blade),
+            (DVec3::new(cx - sx, -(2f64.sqrt()) * sy, 0.0), 0.25 * blade),
         ];
         let points: Vec<(DVec3, f64)> = local
             .iter()
