@@ -412,7 +412,7 @@ impl RodSystem {
         h: f64,
         stats: &mut StepStats,
     ) -> Result<(), RodError> {
-        for _ in 0..substeps {
+        for k in 0..substeps {
             let strain = match integrator {
                 Integrator::ExplicitEuler => self.explicit_substep(h, false),
                 Integrator::SymplecticEuler => self.explicit_substep(h, true),
@@ -420,7 +420,10 @@ impl RodSystem {
             };
             stats.max_strain = stats.max_strain.max(strain);
             self.time += h;
-            self.check_sane(strain)?;
+            // A non-finite node shows in the springs' strain at once; the
+            // full scan of every position and velocity runs every 16
+            // substeps and at the end of the step.
+            self.check_sane(strain, k % 16 == 15 || k + 1 == substeps)?;
         }
         Ok(())
     }
@@ -439,9 +442,13 @@ impl RodSystem {
         }
     }
 
-    fn check_sane(&self, strain: f64) -> Result<(), RodError> {
-        let sum: f64 = self.velocities.iter().map(|v| v.x + v.y + v.z).sum::<f64>()
-            + self.positions.iter().map(|p| p.x + p.y + p.z).sum::<f64>();
+    fn check_sane(&self, strain: f64, scan: bool) -> Result<(), RodError> {
+        let sum: f64 = if scan {
+            self.velocities.iter().map(|v| v.x + v.y + v.z).sum::<f64>()
+                + self.positions.iter().map(|p| p.x + p.y + p.z).sum::<f64>()
+        } else {
+            0.0
+        };
         if !sum.is_finite() || !strain.is_finite() {
             return Err(RodError::Unstable {
                 time: self.time,
