@@ -203,3 +203,112 @@ fn run_gives_the_same_summary_bytes_on_one_and_two_threads() {
     assert_eq!(out.status.code(), Some(2));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn bench_table1_json_has_the_documented_shape_and_the_papers_figure() {
+    let out = rainbough(&[
+        "bench",
+        "table1",
+        "--scenes",
+        "table1-2",
+        "--resolutions",
+        "128",
+        "--densities",
+        "20",
+        "--integrator",
+        "backward-euler",
+        "--warmup",
+        "0.1",
+        "--seconds",
+        "0.2",
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v = last_json(&out);
+    assert!(
+        v["definition"]
+            .as_str()
+            .unwrap()
+            .contains("per simulated second")
+    );
+    assert!(v["threads"].as_u64().unwrap() >= 1);
+    let cells = v["cells"].as_array().unwrap();
+    assert_eq!(cells.len(), 1);
+    let c = &cells[0];
+    assert_eq!(c["scene"], "table1-2");
+    assert_eq!(c["resolution"], 128);
+    assert_eq!(c["density"], 20.0);
+    // SPEC.md section 10: scene 2, 128 texels, 20 drops.
+    assert_eq!(c["paper_fps"], 13.57);
+    let fps = c["fps"].as_f64().unwrap();
+    assert!(fps > 0.0);
+    let ratio = c["ratio"].as_f64().unwrap();
+    assert!((ratio - fps / 13.57).abs() <= 1e-9 * ratio);
+    // 0.2 s of 1/30 s frames under backward Euler at 10 steps a frame.
+    assert_eq!(c["rod_substeps_per_frame"], 10.0);
+}
+
+#[test]
+fn bench_tree_reports_rate_memory_and_stages() {
+    let out = rainbough(&[
+        "bench",
+        "tree",
+        "--leaves",
+        "50",
+        "--resolution",
+        "64",
+        "--density",
+        "500",
+        "--warmup",
+        "0.1",
+        "--seconds",
+        "0.2",
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v = last_json(&out);
+    assert_eq!(v["leaves"], 50);
+    assert_eq!(v["resolution"], 64);
+    assert_eq!(v["frames"], 6);
+    assert!(v["fps"].as_f64().unwrap() > 0.0);
+    assert!(v["peak_memory_bytes"].as_u64().unwrap() > 1 << 20);
+    for stage in [
+        "rain",
+        "collide",
+        "impacts",
+        "water",
+        "forces",
+        "integrate",
+        "refit",
+        "maps",
+    ] {
+        assert!(
+            v["stages_per_frame"][stage].as_f64().unwrap() >= 0.0,
+            "{stage}"
+        );
+    }
+}
+
+#[test]
+fn speed_benches_refuse_bad_input_with_code_2() {
+    for (args, needle) in [
+        (&["bench", "table1", "--scenes", "table9"][..], "table9"),
+        (&["bench", "table1", "--resolutions", "4"][..], "4"),
+        (&["bench", "table1", "--densities", "-5"][..], "-5"),
+        (&["bench", "tree", "--leaves", "0"][..], "--leaves 0"),
+        (&["bench", "tree", "--seconds", "0"][..], "--seconds 0"),
+    ] {
+        let out = rainbough(args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(needle), "{args:?}: {err}");
+    }
+}

@@ -348,6 +348,67 @@ pub fn surface(template: &LeafTemplate, q: DVec2) -> (DVec3, DVec3, DVec3, DVec3
     (point, px, py, px.cross(py).normalize())
 }
 
+/// The cells a cap of `volume` at plane point `q` may cover, as
+/// `[i_lo, i_hi] x [j_lo, j_hi]`, inclusive and clipped to the grid (empty
+/// when `lo > hi`).
+pub(crate) fn cap_cells(
+    template: &LeafTemplate,
+    params: &WaterParams,
+    q: DVec2,
+    volume: f64,
+) -> [isize; 4] {
+    let p = &template.params;
+    let n = p.resolution as isize;
+    let (cx, cy) = (p.length / n as f64, p.width / n as f64);
+    let a = footprint_radius(volume, params.theta());
+    let (ci, cj) = (
+        (q.x / cx).floor() as isize,
+        ((q.y + 0.5 * p.width) / cy).floor() as isize,
+    );
+    let (ri, rj) = ((a / cx).ceil() as isize + 1, (a / cy).ceil() as isize + 1);
+    [
+        (ci - ri).max(0),
+        (ci + ri).min(n - 1),
+        (cj - rj).max(0),
+        (cj + rj).min(n - 1),
+    ]
+}
+
+/// Calls `f(i, j, height)` for the cells in `cells` (`[i_lo, i_hi, j_lo,
+/// j_hi]`) under the cap of `volume` at `q`: omega times the spherical
+/// cap's height, m.
+pub(crate) fn stamp_cap(
+    template: &LeafTemplate,
+    params: &WaterParams,
+    q: DVec2,
+    volume: f64,
+    cells: [isize; 4],
+    mut f: impl FnMut(usize, usize, f32),
+) {
+    let p = &template.params;
+    let n = p.resolution;
+    let (cx, cy) = (p.length / n as f64, p.width / n as f64);
+    let theta = params.theta();
+    let r = sphere_radius(volume, theta);
+    for j in cells[2]..=cells[3] {
+        for i in cells[0]..=cells[1] {
+            let centre = DVec2::new((i as f64 + 0.5) * cx, (j as f64 + 0.5) * cy - 0.5 * p.width);
+            let r1 = centre.distance(q);
+            let hp = cap_height(volume, theta, r1);
+            if hp <= 0.0 {
+                continue;
+            }
+            let omega = if params.slope_height {
+                let kappa = (r * r - r1 * r1).max(0.0).sqrt() / r;
+                params.height_base.powf(kappa)
+            } else {
+                params.height_scale
+            };
+            f(i as usize, j as usize, (omega * hp) as f32);
+        }
+    }
+}
+
 /// Plane accelerations from a 3D force on the surface: `(J^T J)^-1 J^T f /
 /// m`.
 fn plane_acceleration(px: DVec3, py: DVec3, f: DVec3, m: f64) -> DVec2 {
@@ -877,40 +938,10 @@ impl LeafWater {
         params: &WaterParams,
         mut f: impl FnMut(usize, usize, f32),
     ) {
-        let p = &template.params;
-        let n = p.resolution;
-        let (cx, cy) = (p.length / n as f64, p.width / n as f64);
-        let theta = params.theta();
         for d in &self.drops {
             for (q, volume) in self.with_tail(params, d) {
-                let a = footprint_radius(volume, theta);
-                let r = sphere_radius(volume, theta);
-                let (ci, cj) = (q.x / cx, (q.y + 0.5 * p.width) / cy);
-                let (ri, rj) = ((a / cx).ceil() as isize + 1, (a / cy).ceil() as isize + 1);
-                for dj in -rj..=rj {
-                    for di in -ri..=ri {
-                        let (i, j) = (ci.floor() as isize + di, cj.floor() as isize + dj);
-                        if i < 0 || j < 0 || i >= n as isize || j >= n as isize {
-                            continue;
-                        }
-                        let centre = DVec2::new(
-                            (i as f64 + 0.5) * cx,
-                            (j as f64 + 0.5) * cy - 0.5 * p.width,
-                        );
-                        let r1 = centre.distance(q);
-                        let hp = cap_height(volume, theta, r1);
-                        if hp <= 0.0 {
-                            continue;
-                        }
-                        let omega = if params.slope_height {
-                            let kappa = (r * r - r1 * r1).max(0.0).sqrt() / r;
-                            params.height_base.powf(kappa)
-                        } else {
-                            params.height_scale
-                        };
-                        f(i as usize, j as usize, (omega * hp) as f32);
-                    }
-                }
+                let cells = cap_cells(template, params, q, volume);
+                stamp_cap(template, params, q, volume, cells, &mut f);
             }
         }
     }

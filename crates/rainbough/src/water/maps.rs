@@ -8,8 +8,8 @@
 //! - maps live in tiles of 16 x 16 cells, allocated only where water is
 //!   or has been (and one tile around water, whose border normals it
 //!   tilts); a missing tile is dry and flat;
-//! - heights and normals are redone only in the tiles water covers now or
-//!   covered at the last update;
+//! - heights and normals are redone only in the tiles under caps (drops
+//!   and tail sub-drops) that came, went or moved since the last update;
 //! - wetness `zeta^(now - t) eta^c` fades everywhere at once, so each cell
 //!   keeps the factor `zeta^(t_ref - t) eta^c`, redone only where water
 //!   passed since the last update, and a read multiplies it by the leaf's
@@ -17,9 +17,9 @@
 
 use std::collections::{BTreeMap, BTreeSet};
 
-use glam::DVec3;
+use glam::{DVec2, DVec3};
 
-use super::leaf::{LeafWater, TILE, WaterParams};
+use super::leaf::{LeafWater, TILE, WaterParams, cap_cells, stamp_cap};
 use crate::leaf::LeafTemplate;
 
 /// The stored wetness factors are rebased when `zeta^(now - t_ref)` would
@@ -29,6 +29,24 @@ const REBASE_LOG: f64 = 20.0;
 const CELLS: usize = TILE * TILE;
 
 const FLAT: [f32; 3] = [0.0, 0.0, 1.0];
+
+/// A drop's or tail sub-drop's cap: where, how much, which cells.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Cap {
+    q: DVec2,
+    volume: f64,
+    cells: [isize; 4],
+}
+
+impl Cap {
+    /// A total order on the exact values.
+    fn order(a: &Self, b: &Self) -> std::cmp::Ordering {
+        a.q.x
+            .total_cmp(&b.q.x)
+            .then(a.q.y.total_cmp(&b.q.y))
+            .then(a.volume.total_cmp(&b.volume))
+    }
+}
 
 /// One tile of the maps.
 #[derive(Clone, Debug, PartialEq)]
@@ -58,8 +76,8 @@ impl Default for MapTile {
 pub struct LeafMaps {
     n: usize,
     tiles: BTreeMap<u32, Box<MapTile>>,
-    /// Tiles that held water at the last update.
-    wet_now: BTreeSet<u32>,
+    /// The caps at the last update, sorted.
+    caps: Vec<Cap>,
     /// Reference time of the stored wetness factors, s.
     t_ref: f64,
     /// `zeta^(t - t_ref)` at the last update.
@@ -139,32 +157,97 @@ impl LeafMaps {
         now: f64,
     ) {
         debug_assert_eq!(self.n, template.params.resolution);
-        // Heights where water is now, into scratch tiles.
+        // The caps now (drops and tail sub-drops), sorted, against those of
+        // the last update: only tiles under caps that came, went or moved
+        // get their heights redone.
         let per_row = self.tiles_per_row();
-        let mut fresh: BTreeMap<u32, Box<[f32; CELLS]>> = BTreeMap::new();
-        water.for_each_cap_cell(template, params, |i, j, v| {
-            let k = ((j / TILE) * per_row + i / TILE) as u32;
-            let c = (j % TILE) * TILE + i % TILE;
-            let h = fresh.entry(k).or_insert_with(|| Box::new([0.0; CELLS]));
-            h[c] = h[c].max(v);
-        });
-        // Tiles whose heights changed: water arrived, moved or left.
+        let mut caps: Vec<Cap> = Vec::with_capacity(self.caps.len() + 4);
+        for d in &water.drops {
+            for (q, volume) in water.with_tail(params, d) {
+                caps.push(Cap {
+                    q,
+                    volume,
+                    cells: cap_cells(template, params, q, volume),
+                });
+            }
+        }
+        caps.sort_by(Cap::order);
+        let mut dirty: BTreeSet<u32> = BTreeSet::new();
+        let mut mark = |cells: [isize; 4]| {
+            if cells[0] > cells[1] || cells[2] > cells[3] {
+                return;
+            }
+            for tj in cells[2] as usize / TILE..=cells[3] as usize / TILE {
+                for ti in cells[0] as usize / TILE..=cells[1] as usize / TILE {
+                    dirty.insert((tj * per_row + ti) as u32);
+                }
+            }
+        };
+        let (mut i, mut j) = (0, 0);
+        while i < self.caps.len() || j < caps.len() {
+            match (self.caps.get(i), caps.get(j)) {
+                (Some(old), Some(new)) if Cap::order(old, new).is_eq() => {
+                    i += 1;
+                    j += 1;
+                }
+                (Some(old), Some(new)) if Cap::order(old, new).is_lt() => {
+                    mark(old.cells);
+                    i += 1;
+                }
+                (Some(old), None) => {
+                    mark(old.cells);
+                    i += 1;
+                }
+                (_, Some(new)) => {
+                    mark(new.cells);
+                    j += 1;
+                }
+                (None, None) => unreachable!(),
+            }
+        }
         let mut changed = Vec::new();
-        for (&k, h) in &fresh {
-            let tile = self.tiles.entry(k).or_default();
-            if tile.height != **h {
-                tile.height = **h;
-                changed.push(k);
+        for &k in &dirty {
+            let (ti, tj) = (
+                (k as usize % per_row) as isize,
+                (k as usize / per_row) as isize,
+            );
+            let tile_cells = [
+                ti * TILE as isize,
+                ti * TILE as isize + TILE as isize - 1,
+                tj * TILE as isize,
+                tj * TILE as isize + TILE as isize - 1,
+            ];
+            let mut h = [0.0f32; CELLS];
+            for cap in &caps {
+                let c = cap.cells;
+                let clip = [
+                    c[0].max(tile_cells[0]),
+                    c[1].min(tile_cells[1]),
+                    c[2].max(tile_cells[2]),
+                    c[3].min(tile_cells[3]),
+                ];
+                if clip[0] > clip[1] || clip[2] > clip[3] {
+                    continue;
+                }
+                stamp_cap(template, params, cap.q, cap.volume, clip, |i, j, v| {
+                    let c = (j % TILE) * TILE + i % TILE;
+                    h[c] = h[c].max(v);
+                });
+            }
+            let wet = h.iter().any(|v| *v != 0.0);
+            match self.tiles.get_mut(&k) {
+                Some(tile) if tile.height != h => {
+                    tile.height = h;
+                    changed.push(k);
+                }
+                None if wet => {
+                    self.tiles.entry(k).or_default().height = h;
+                    changed.push(k);
+                }
+                _ => {}
             }
         }
-        for &k in &self.wet_now {
-            if !fresh.contains_key(&k)
-                && let Some(tile) = self.tiles.get_mut(&k)
-            {
-                tile.height = [0.0; CELLS];
-                changed.push(k);
-            }
-        }
+        self.caps = caps;
         // Normals: in every changed tile and its neighbours.
         let mut redo: BTreeSet<u32> = BTreeSet::new();
         let rows = self.n.div_ceil(TILE) as i64;
@@ -192,7 +275,6 @@ impl LeafMaps {
             }
             self.tiles.entry(k).or_default().normal = normal;
         }
-        let stamped: BTreeSet<u32> = fresh.keys().copied().collect();
         // Wetness gamma = zeta^(now - t) eta^c is kept as the factor
         // s = zeta^(t_ref - t) eta^c, which changes only where water passed
         // since the last update; reading multiplies by zeta^(now - t_ref).
@@ -221,11 +303,14 @@ impl LeafMaps {
         // Drop tiles whose normals came out flat, that hold no water now
         // and no trace.
         for k in flat_tiles {
-            if !stamped.contains(&k) && !water.has_trace_tile(k) {
+            let dry = self
+                .tiles
+                .get(&k)
+                .is_some_and(|t| t.height.iter().all(|v| *v == 0.0));
+            if dry && !water.has_trace_tile(k) {
                 self.tiles.remove(&k);
             }
         }
-        self.wet_now = stamped;
     }
 
     /// The normals of tile `k` from central differences of the heights
