@@ -205,8 +205,23 @@ impl LeafMaps {
                 (None, None) => unreachable!(),
             }
         }
+        // Which caps reach into each dirty tile.
+        let mut reach: BTreeMap<u32, Vec<usize>> = dirty.iter().map(|&k| (k, Vec::new())).collect();
+        for (c, cap) in caps.iter().enumerate() {
+            let cells = cap.cells;
+            if cells[0] > cells[1] || cells[2] > cells[3] {
+                continue;
+            }
+            for tj in cells[2] as usize / TILE..=cells[3] as usize / TILE {
+                for ti in cells[0] as usize / TILE..=cells[1] as usize / TILE {
+                    if let Some(list) = reach.get_mut(&((tj * per_row + ti) as u32)) {
+                        list.push(c);
+                    }
+                }
+            }
+        }
         let mut changed = Vec::new();
-        for &k in &dirty {
+        for (&k, reaching) in &reach {
             let (ti, tj) = (
                 (k as usize % per_row) as isize,
                 (k as usize / per_row) as isize,
@@ -218,7 +233,8 @@ impl LeafMaps {
                 tj * TILE as isize + TILE as isize - 1,
             ];
             let mut h = [0.0f32; CELLS];
-            for cap in &caps {
+            for &c in reaching {
+                let cap = &caps[c];
                 let c = cap.cells;
                 let clip = [
                     c[0].max(tile_cells[0]),
@@ -248,8 +264,9 @@ impl LeafMaps {
             }
         }
         self.caps = caps;
-        // Normals: in every changed tile and its neighbours.
-        let mut redo: BTreeSet<u32> = BTreeSet::new();
+        // Normals: in every changed tile, and on the border of its
+        // neighbours (their inner cells see only their own heights).
+        let mut redo: BTreeMap<u32, bool> = BTreeMap::new();
         let rows = self.n.div_ceil(TILE) as i64;
         for &k in &changed {
             let (ti, tj) = ((k as usize % per_row) as i64, (k as usize / per_row) as i64);
@@ -257,7 +274,10 @@ impl LeafMaps {
                 for di in -1..=1 {
                     let (a, b) = (ti + di, tj + dj);
                     if a >= 0 && b >= 0 && a < per_row as i64 && b < rows {
-                        redo.insert((b as usize * per_row + a as usize) as u32);
+                        let whole = redo
+                            .entry((b as usize * per_row + a as usize) as u32)
+                            .or_insert(false);
+                        *whole |= di == 0 && dj == 0;
                     }
                 }
             }
@@ -265,8 +285,8 @@ impl LeafMaps {
         let p = &template.params;
         let (cx, cy) = (p.length / self.n as f64, p.width / self.n as f64);
         let mut flat_tiles = Vec::new();
-        for &k in &redo {
-            let (normal, flat) = self.tile_normals(k, cx, cy);
+        for (&k, &whole) in &redo {
+            let (normal, flat) = self.tile_normals(k, cx, cy, !whole);
             if flat {
                 flat_tiles.push(k);
                 if !self.tiles.contains_key(&k) {
@@ -316,7 +336,13 @@ impl LeafMaps {
     /// The normals of tile `k` from central differences of the heights
     /// (grid edges clamped), exactly as [`LeafWater::height_map`] computes
     /// them, and whether all are flat.
-    fn tile_normals(&self, k: u32, cx: f64, cy: f64) -> ([[f32; 3]; CELLS], bool) {
+    fn tile_normals(
+        &self,
+        k: u32,
+        cx: f64,
+        cy: f64,
+        border_only: bool,
+    ) -> ([[f32; 3]; CELLS], bool) {
         let per_row = self.tiles_per_row();
         let (ti, tj) = (k as usize % per_row, k as usize / per_row);
         let n = self.n as isize;
@@ -324,29 +350,39 @@ impl LeafMaps {
         const W: usize = TILE + 2;
         let mut patch = [0.0f64; W * W];
         let (i0, j0) = ((ti * TILE) as isize - 1, (tj * TILE) as isize - 1);
-        let mut cached: Option<(u32, Option<&MapTile>)> = None;
+        // The tile and its eight neighbours, looked up once.
+        let tiles_per_col = self.n.div_ceil(TILE);
+        let around: [[Option<&MapTile>; 3]; 3] = std::array::from_fn(|dj| {
+            std::array::from_fn(|di| {
+                let (a, b) = (ti as isize + di as isize - 1, tj as isize + dj as isize - 1);
+                if a < 0 || b < 0 || a as usize >= per_row || b as usize >= tiles_per_col {
+                    return None;
+                }
+                self.tiles
+                    .get(&((b as usize * per_row + a as usize) as u32))
+                    .map(|t| &**t)
+            })
+        });
         for pj in 0..W {
             for pi in 0..W {
                 let i = (i0 + pi as isize).clamp(0, n - 1) as usize;
                 let j = (j0 + pj as isize).clamp(0, n - 1) as usize;
-                let key = ((j / TILE) * per_row + i / TILE) as u32;
-                let tile = match cached {
-                    Some((ck, t)) if ck == key => t,
-                    _ => {
-                        let t = self.tiles.get(&key).map(|b| &**b);
-                        cached = Some((key, t));
-                        t
-                    }
-                };
-                patch[pj * W + pi] =
-                    tile.map_or(0.0, |t| f64::from(t.height[(j % TILE) * TILE + i % TILE]));
+                let (di, dj) = (
+                    (i / TILE) as isize - ti as isize + 1,
+                    (j / TILE) as isize - tj as isize + 1,
+                );
+                patch[pj * W + pi] = around[dj as usize][di as usize]
+                    .map_or(0.0, |t| f64::from(t.height[(j % TILE) * TILE + i % TILE]));
             }
         }
-        let mut out = [FLAT; CELLS];
-        let mut flat = true;
+        let mut out = around[1][1].map_or([FLAT; CELLS], |t| t.normal);
         for c in 0..CELLS {
             let (li, lj) = (c % TILE, c / TILE);
             if ti * TILE + li >= self.n || tj * TILE + lj >= self.n {
+                continue;
+            }
+            let border = li == 0 || lj == 0 || li == TILE - 1 || lj == TILE - 1;
+            if border_only && !border {
                 continue;
             }
             let at = |di: isize, dj: isize| {
@@ -354,13 +390,14 @@ impl LeafMaps {
             };
             let dx = (at(1, 0) - at(-1, 0)) / (2.0 * cx);
             let dy = (at(0, 1) - at(0, -1)) / (2.0 * cy);
-            if dx == 0.0 && dy == 0.0 {
-                continue;
-            }
-            let v = DVec3::new(-dx, -dy, 1.0).normalize();
-            out[c] = [v.x as f32, v.y as f32, v.z as f32];
-            flat = false;
+            out[c] = if dx == 0.0 && dy == 0.0 {
+                FLAT
+            } else {
+                let v = DVec3::new(-dx, -dy, 1.0).normalize();
+                [v.x as f32, v.y as f32, v.z as f32]
+            };
         }
+        let flat = out.iter().all(|v| *v == FLAT);
         (out, flat)
     }
 }
