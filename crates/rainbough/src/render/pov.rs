@@ -307,7 +307,7 @@ pub fn write_frame(world: &World, dir: &Path) -> Result<PathBuf, ExportError> {
         let lw = &world.water[k];
         let name = if lw.traced_cells() > 0 || !lw.drops.is_empty() {
             let name = format!("leaf_{k}_{frame:05}.png");
-            let png = leaf_texture(world, k, now);
+            let png = leaf_texture(world, k);
             write_png(&tex_dir.join(&name), &png)?;
             name
         } else {
@@ -364,22 +364,22 @@ pub fn write_frame(world: &World, dir: &Path) -> Result<PathBuf, ExportError> {
     Ok(path)
 }
 
-/// Leaf `k`'s colour now: dry and wet layers blended by the wetness
-/// `gamma` of each texel (1 under a drop), the outline as alpha.
+/// Leaf `k`'s colour as of the last frame: dry and wet layers blended by
+/// the wetness `gamma` of each texel (1 under a drop), the outline as
+/// alpha, read from the leaf's maps ([`World::update_maps`]).
 #[must_use]
-pub fn leaf_texture(world: &World, k: usize, now: f64) -> RgbaImage {
+pub fn leaf_texture(world: &World, k: usize) -> RgbaImage {
     let template = &world.templates[world.leaves[k].template];
     let tex = &template.textures;
     let n = tex.resolution();
-    let lw = &world.water[k];
-    let (heights, _) = lw.height_map(template, &world.scene.water);
+    let maps = &world.maps[k];
     let mut img = RgbaImage::new(n as u32, n as u32);
     for j in 0..n {
         for i in 0..n {
-            let g = if heights[j * n + i] > 0.0 {
+            let g = if maps.height(i, j) > 0.0 {
                 1.0
             } else {
-                lw.wetness(template, &world.scene.water, i, j, now)
+                f64::from(maps.wetness(i, j))
             };
             let (d, w) = (
                 tex.dry.get_pixel(i as u32, j as u32),

@@ -257,11 +257,10 @@ pub fn render_frame(world: &World, width: u32, height: u32) -> RgbImage {
     // Everything solid, as triangles with their paint.
     let (mut bark, mut foliage) = (Vec::new(), Vec::new());
     world.deformed_bark(&mut bark, &mut foliage);
-    let now = world.time();
     let textures: Vec<Option<RgbaImage>> = (0..world.leaves.len())
         .map(|k| {
             let lw = &world.water[k];
-            (lw.traced_cells() > 0 || !lw.drops.is_empty()).then(|| leaf_texture(world, k, now))
+            (lw.traced_cells() > 0 || !lw.drops.is_empty()).then(|| leaf_texture(world, k))
         })
         .collect();
     let mut leaf_meshes = Vec::new();
