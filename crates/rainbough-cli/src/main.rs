@@ -102,9 +102,10 @@ struct RunArgs {
     #[arg(long)]
     threads: Option<usize>,
     /// How to turn the frames into pictures: the fast preview renderer
-    /// (built in) draws each frame into frames/; povray writes a POV-Ray
-    /// scene per frame into pov/ and renders it into frames/; none draws
-    /// nothing.
+    /// (built in) draws each frame into frames/; gpu draws the same picture
+    /// with wgpu on a Vulkan adapter (a build with the `gpu` feature);
+    /// povray writes a POV-Ray scene per frame into pov/ and renders it
+    /// into frames/; none draws nothing.
     #[arg(long, value_enum, default_value_t = RenderArg::Preview)]
     render: RenderArg,
     #[command(flatten)]
@@ -117,6 +118,7 @@ struct RunArgs {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 enum RenderArg {
     Preview,
+    Gpu,
     Povray,
     None,
 }
@@ -604,6 +606,45 @@ fn bench_rain(args: &RainBench) -> Result<(), Failure> {
     Ok(())
 }
 
+/// The GPU preview for `--render gpu`: none (after saying why, with
+/// everything else still written) when no Vulkan adapter answers; bad
+/// input in a build without the `gpu` feature.
+fn frame_renderer(
+    render: RenderArg,
+    size: (u32, u32),
+    quiet: bool,
+) -> Result<Option<Box<dyn rainbough::render::FrameRenderer>>, Failure> {
+    if render != RenderArg::Gpu {
+        return Ok(None);
+    }
+    #[cfg(feature = "gpu")]
+    {
+        match rainbough::render::gpu::GpuPreview::new(size.0, size.1) {
+            Ok(gpu) => {
+                if !quiet {
+                    eprintln!("gpu preview on {}", gpu.adapter());
+                }
+                Ok(Some(Box::new(gpu)))
+            }
+            Err(e) => {
+                eprintln!("warning: {e}; frames/ stays empty, everything else is written");
+                Ok(None)
+            }
+        }
+    }
+    #[cfg(not(feature = "gpu"))]
+    {
+        let _ = (size, quiet);
+        Err(anyhow::Error::new(BadInput(
+            "--render gpu: this rainbough was built without the GPU preview; build it with \
+             `cargo build --release --features gpu` (it needs a Vulkan driver: a GPU's, or \
+             Mesa's software one, apt-get install mesa-vulkan-drivers), or use --render preview"
+                .into(),
+        ))
+        .into())
+    }
+}
+
 /// Checks the timing window and starts the thread pool.
 fn window_options(
     w: &WindowArgs,
@@ -1013,8 +1054,13 @@ fn run_scene(args: &RunArgs) -> Result<(), Failure> {
         obj_every: scene.output.obj_every,
         pov: render == RenderArg::Povray,
         gltf: true,
-        preview: (render == RenderArg::Preview).then_some(size),
+        preview: matches!(render, RenderArg::Preview | RenderArg::Gpu).then_some(size),
     };
+    let mut options = options;
+    let mut renderer = frame_renderer(render, size, args.quiet)?;
+    if render == RenderArg::Gpu && renderer.is_none() {
+        options.preview = None;
+    }
     let total = world.frame_count();
     let bar = if args.quiet || !std::io::IsTerminal::is_terminal(&std::io::stderr()) {
         indicatif::ProgressBar::hidden()
@@ -1029,7 +1075,12 @@ fn run_scene(args: &RunArgs) -> Result<(), Failure> {
         bar
     };
     let frame_dt = world.frame_dt();
-    let (summary, timings) = rainbough::run::run(&mut world, &options, |frame, _| {
+    let mut software = rainbough::render::preview::SoftwarePreview;
+    let draw: &mut dyn rainbough::render::FrameRenderer = match renderer.as_mut() {
+        Some(r) => r.as_mut(),
+        None => &mut software,
+    };
+    let (summary, timings) = rainbough::run::run_with(&mut world, &options, draw, |frame, _| {
         bar.set_position(frame);
         bar.set_message(format!("t = {:.2} s", frame as f64 * frame_dt));
     })
@@ -1103,7 +1154,9 @@ fn run_scene(args: &RunArgs) -> Result<(), Failure> {
             scene.simulation.frame_rate,
             args.quiet,
         )?,
-        RenderArg::Preview if !args.pictures.no_video => {
+        RenderArg::Preview | RenderArg::Gpu
+            if !args.pictures.no_video && options.preview.is_some() =>
+        {
             make_video(&out_dir, 0, scene.simulation.frame_rate, args.quiet)?;
         }
         _ => {}

@@ -312,3 +312,23 @@ fn speed_benches_refuse_bad_input_with_code_2() {
         assert!(err.contains(needle), "{args:?}: {err}");
     }
 }
+
+/// Without the `gpu` feature, `--render gpu` is refused with how to get it.
+#[cfg(not(feature = "gpu"))]
+#[test]
+fn render_gpu_without_the_feature_says_how_to_build_it() {
+    let dir = std::env::temp_dir().join(format!("rainbough-cli-gpu-{}", std::process::id()));
+    let out = rainbough(&[
+        "run",
+        "--render",
+        "gpu",
+        "--duration",
+        "0.1",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("--features gpu"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -27,6 +27,14 @@ pub enum RunError {
     /// An output could not be written.
     #[error(transparent)]
     Export(#[from] ExportError),
+    /// The frame renderer failed.
+    #[error("drawing frame {frame} failed: {reason}")]
+    Draw {
+        /// Frame.
+        frame: u64,
+        /// Cause.
+        reason: String,
+    },
 }
 
 /// What to write.
@@ -180,6 +188,22 @@ pub fn clear_frames(out_dir: &std::path::Path) -> Result<(), ExportError> {
 pub fn run(
     world: &mut World,
     options: &RunOptions,
+    progress: impl FnMut(u64, u64),
+) -> Result<(RunSummary, RunTimings), RunError> {
+    run_with(
+        world,
+        options,
+        &mut crate::render::preview::SoftwarePreview,
+        progress,
+    )
+}
+
+/// [`run`], drawing the frames (when `options.preview` asks for them) with
+/// `renderer`, for example the GPU preview.
+pub fn run_with(
+    world: &mut World,
+    options: &RunOptions,
+    renderer: &mut dyn crate::render::FrameRenderer,
     mut progress: impl FnMut(u64, u64),
 ) -> Result<(RunSummary, RunTimings), RunError> {
     let total = world.frame_count();
@@ -202,7 +226,13 @@ pub fn run(
         if let Some((w, h)) = options.preview {
             let t = Instant::now();
             let path = frames_dir.join(format!("frame_{:05}.png", world.frame));
-            crate::render::preview::write_frame(world, &path, w, h)?;
+            let img = renderer
+                .draw(world, w, h)
+                .map_err(|reason| RunError::Draw {
+                    frame: world.frame,
+                    reason,
+                })?;
+            crate::render::preview::write_image(&img, &path)?;
             preview_wall += t.elapsed().as_secs_f64();
             previewed += 1;
         }

@@ -1,6 +1,19 @@
 //! Rendering: POV-Ray 3.7 scenes of each frame ([`pov`]), the `povray`
 //! and `ffmpeg` tools that turn them into frames and video ([`tools`]).
 
+/// Draws frames of a world: the software preview, or the GPU preview.
+pub trait FrameRenderer {
+    /// The world as it is now, `width` x `height`.
+    fn draw(
+        &mut self,
+        world: &crate::world::World,
+        width: u32,
+        height: u32,
+    ) -> Result<image::RgbImage, String>;
+}
+
+#[cfg(feature = "gpu")]
+pub mod gpu;
 pub mod pov;
 pub mod preview;
 pub mod tools;

@@ -13,20 +13,21 @@ use image::{Rgb, RgbImage, RgbaImage};
 use super::pov::{camera_pose, leaf_texture, leaf_water_mesh};
 use crate::world::World;
 
-struct Camera {
-    eye: DVec3,
-    right: DVec3,
-    up: DVec3,
-    forward: DVec3,
-    tan_h: f64,
-    tan_v: f64,
-    near: f64,
+/// The scene's camera as both preview renderers use it.
+pub(crate) struct Camera {
+    pub(crate) eye: DVec3,
+    pub(crate) right: DVec3,
+    pub(crate) up: DVec3,
+    pub(crate) forward: DVec3,
+    pub(crate) tan_h: f64,
+    pub(crate) tan_v: f64,
+    pub(crate) near: f64,
     width: f64,
     height: f64,
 }
 
 impl Camera {
-    fn new(world: &World, width: u32, height: u32) -> Self {
+    pub(crate) fn new(world: &World, width: u32, height: u32) -> Self {
         let (eye, look, fov) = camera_pose(world);
         let forward = (look - eye).normalize_or(DVec3::Y);
         let right = forward.cross(DVec3::Z).normalize_or(DVec3::X);
@@ -213,11 +214,9 @@ impl Target {
     }
 }
 
-/// Renders the world as it is now into a `width` x `height` image.
-#[must_use]
-pub fn render_frame(world: &World, width: u32, height: u32) -> RgbImage {
-    let cam = Camera::new(world, width, height);
-    let (w, h) = (width as usize, height as usize);
+/// The direction towards the scene's first light, the ground's height and
+/// the scene's centre and size, as the preview renderers light it.
+pub(crate) fn lighting(world: &World) -> (DVec3, f64, DVec3, f64) {
     let (lo, hi) = world.rest_bounds();
     let centre = 0.5 * (lo + hi);
     let light = world
@@ -229,6 +228,15 @@ pub fn render_frame(world: &World, width: u32, height: u32) -> RgbImage {
         })
         .normalize_or(DVec3::Z);
     let floor = world.rain.floor_z.min(lo.z);
+    (light, floor, centre, (hi - lo).length().max(0.05))
+}
+
+/// Renders the world as it is now into a `width` x `height` image.
+#[must_use]
+pub fn render_frame(world: &World, width: u32, height: u32) -> RgbImage {
+    let cam = Camera::new(world, width, height);
+    let (w, h) = (width as usize, height as usize);
+    let (light, floor, centre, size) = lighting(world);
     let mut t = Target {
         w,
         h,
@@ -237,7 +245,6 @@ pub fn render_frame(world: &World, width: u32, height: u32) -> RgbImage {
         shadow: vec![false; w * h],
     };
     // Sky and ground.
-    let size = (hi - lo).length().max(0.05);
     for j in 0..h {
         for i in 0..w {
             let d = cam.ray(i, j);
@@ -357,7 +364,14 @@ pub fn write_frame(
     width: u32,
     height: u32,
 ) -> Result<(), crate::export::ExportError> {
-    let img = render_frame(world, width, height);
+    write_image(&render_frame(world, width, height), path)
+}
+
+/// Writes a frame as PNG to `path` (under a temporary name, then renamed).
+pub fn write_image(
+    img: &RgbImage,
+    path: &std::path::Path,
+) -> Result<(), crate::export::ExportError> {
     let mut bytes = Vec::new();
     img.write_to(
         &mut std::io::Cursor::new(&mut bytes),
@@ -368,4 +382,14 @@ pub fn write_frame(
         reason: std::io::Error::other(e),
     })?;
     crate::export::write_atomic(path, &bytes)
+}
+
+/// The software preview as a [`super::FrameRenderer`].
+#[derive(Clone, Copy, Debug, Default)]
+pub struct SoftwarePreview;
+
+impl super::FrameRenderer for SoftwarePreview {
+    fn draw(&mut self, world: &World, width: u32, height: u32) -> Result<RgbImage, String> {
+        Ok(render_frame(world, width, height))
+    }
 }
