@@ -729,10 +729,7 @@ fn bench_table1(args: &Table1Bench) -> Result<(), Failure> {
     let threads = rayon::current_num_threads();
     out!(
         "Table 1, {} preset, {threads} threads; {DENSITY_DEFINITION}",
-        match args.preset {
-            PresetArg::Paper => "paper",
-            PresetArg::Physical => "physical",
-        }
+        args.preset.preset().name()
     );
     out!(
         "frames of 1/30 s timed from simulated second {} to {}",
@@ -797,7 +794,7 @@ fn bench_table1(args: &Table1Bench) -> Result<(), Failure> {
                 "stages_per_frame_s": c.detail.stages_per_frame,
             })).collect::<Vec<_>>(),
             "threads": threads,
-            "preset": match args.preset { PresetArg::Paper => "paper", PresetArg::Physical => "physical" },
+            "preset": args.preset.preset().name(),
             "definition": DENSITY_DEFINITION,
         });
         out!("{v}");
@@ -850,10 +847,7 @@ fn bench_tree(args: &TreeBench) -> Result<(), Failure> {
         r.leaves,
         r.resolution,
         r.density,
-        match r.preset {
-            rainbough::scene::Preset::Paper => "paper",
-            rainbough::scene::Preset::Physical => "physical",
-        },
+        r.preset.name(),
         r.integrator.name()
     );
     out!("  {DENSITY_DEFINITION}");
@@ -932,10 +926,7 @@ fn validate(args: &ValidateArgs) -> Result<(), Failure> {
     let c = world.counts();
     let model = &world.model;
     out!("{origin}: valid");
-    let preset = match model.preset {
-        rainbough::scene::Preset::Physical => "physical",
-        rainbough::scene::Preset::Paper => "paper",
-    };
+    let preset = model.preset.name();
     out!("  preset {preset}, integrator {}", model.integrator.name());
     out!(
         "  rods {} ({} petioles), rings {}, nodes {}, springs {} (+{} back springs)",

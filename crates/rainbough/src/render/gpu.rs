@@ -485,7 +485,7 @@ impl GpuPreview {
                 ));
             }
             let lw = &world.water[k];
-            let group = (lw.traced_cells() > 0 || !lw.drops.is_empty()).then(|| {
+            let group = (lw.is_wet()).then(|| {
                 Self::group_of(
                     &self.device,
                     &self.queue,

@@ -305,7 +305,7 @@ pub fn write_frame(world: &World, dir: &Path) -> Result<PathBuf, ExportError> {
     for (k, leaf) in world.leaves.iter().enumerate() {
         let template = &world.templates[leaf.template];
         let lw = &world.water[k];
-        let name = if lw.traced_cells() > 0 || !lw.drops.is_empty() {
+        let name = if lw.is_wet() {
             let name = format!("leaf_{k}_{frame:05}.png");
             let png = leaf_texture(world, k);
             write_png(&tex_dir.join(&name), &png)?;

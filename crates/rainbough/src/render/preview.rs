@@ -267,7 +267,7 @@ pub fn render_frame(world: &World, width: u32, height: u32) -> RgbImage {
     let textures: Vec<Option<RgbaImage>> = (0..world.leaves.len())
         .map(|k| {
             let lw = &world.water[k];
-            (lw.traced_cells() > 0 || !lw.drops.is_empty()).then(|| leaf_texture(world, k))
+            (lw.is_wet()).then(|| leaf_texture(world, k))
         })
         .collect();
     let mut leaf_meshes = Vec::new();

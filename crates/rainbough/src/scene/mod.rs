@@ -83,6 +83,17 @@ pub enum Preset {
     Paper,
 }
 
+impl Preset {
+    /// The name used in files and on the command line.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Physical => "physical",
+            Self::Paper => "paper",
+        }
+    }
+}
+
 /// Impact model (SPEC.md section 5).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]

@@ -962,6 +962,13 @@ impl LeafWater {
         !self.traces.is_empty()
     }
 
+    /// Whether the leaf holds water or shows a trace of it (its texture
+    /// then differs from the dry one).
+    #[must_use]
+    pub fn is_wet(&self) -> bool {
+        !self.drops.is_empty() || self.has_traces()
+    }
+
     /// A drop and its tail, as (plane position, volume): sub-drops of
     /// radius `r_i = beta r_(i-1)` strung behind a running drop along its
     /// path, at most `N_tail`, as many as its path since it last rested has
