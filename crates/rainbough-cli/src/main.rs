@@ -340,12 +340,12 @@ struct RodBench {
     #[arg(long)]
     time: Option<f64>,
     /// Time step in seconds; explicit integrators substep below their
-    /// stability limit [default: backward-euler 5e-3 static, 2e-4 freq;
+    /// stability limit [default: implicit 5e-3 static, 2e-4 freq;
     /// explicit 1e-3].
     #[arg(long)]
     dt: Option<f64>,
     /// Time integrator.
-    #[arg(long, default_value = "backward-euler", value_parser = integrator_parser())]
+    #[arg(long, default_value = Integrator::default().name(), value_parser = integrator_parser())]
     integrator: Integrator,
     /// Damping ratio of the first mode [default: 0.5 for static modes, 0 for freq].
     #[arg(long)]
@@ -943,6 +943,14 @@ fn validate(args: &ValidateArgs) -> Result<(), Failure> {
         "  memory estimate {:.1} MiB",
         c.memory_estimate_bytes as f64 / f64::from(1 << 20)
     );
+    match &world.sag_free {
+        Some(r) => out!(
+            "  start sag-free: largest spring prestrain {:.3} %, sag removed {:.1} mm",
+            r.max_prestrain * 100.0,
+            r.removed_sag * 1e3
+        ),
+        None => out!("  start rest (unloaded: the branch sags at t = 0)"),
+    }
     if args.json {
         let v = serde_json::json!({
             "scene": scene.name,
@@ -957,6 +965,9 @@ fn validate(args: &ValidateArgs) -> Result<(), Failure> {
             "facets": c.facets,
             "grid_sizes": c.grid_sizes,
             "memory_estimate_bytes": c.memory_estimate_bytes,
+            "start": scene.simulation.start.name(),
+            "max_prestrain": world.sag_free.map(|r| r.max_prestrain),
+            "removed_sag_m": world.sag_free.map(|r| r.removed_sag),
         });
         out!("{v}");
     }
@@ -1334,6 +1345,9 @@ fn print_rod_result(r: &CantileverResult, json: bool) {
         "speed",
         r.wall_per_sim_s
     );
+    if let Some(z) = r.damping_ratio {
+        out!("  {:<24} {z:.5}", "damping ratio");
+    }
     if json {
         let mut obj = serde_json::json!({
             "mode": r.mode,
@@ -1347,6 +1361,7 @@ fn print_rod_result(r: &CantileverResult, json: bool) {
             "reference": r.reference,
             "rel_error": r.rel_error,
             "final_tip_speed_m_s": r.final_tip_speed,
+            "damping_ratio": r.damping_ratio,
         });
         obj[key] = serde_json::json!(r.value);
         out!("{obj}");

@@ -12,8 +12,8 @@ use crate::collide::{Collider, Target};
 use crate::leaf::{Leaf, LeafError, LeafTemplate};
 use crate::mesh::{MeshError, TriMesh, load_obj};
 use crate::rain::{MAX_DROPS_IN_AIR, Rain};
-use crate::rod::{NodeId, RingId, RodError, RodId, RodParams, RodSystem};
-use crate::scene::{BranchSource, ResolvedModel, Scene, SceneError};
+use crate::rod::{NodeId, RingId, RodError, RodId, RodParams, RodSystem, SagFreeReport};
+use crate::scene::{BranchSource, ResolvedModel, Scene, SceneError, StartState};
 use crate::skeleton::procedural::tube_mesh;
 use crate::skeleton::skin::{Skin, ring_motions};
 use crate::skeleton::{Skeleton, SkeletonError, extract};
@@ -50,6 +50,14 @@ pub enum WorldError {
     /// Building or stepping the rods failed.
     #[error(transparent)]
     Rod(#[from] RodError),
+    /// The sag-free rest state cannot be had.
+    #[error("{origin}: simulation.start = \"sag-free\": {reason}")]
+    RestState {
+        /// Scene.
+        origin: String,
+        /// Cause.
+        reason: String,
+    },
 }
 
 impl WorldError {
@@ -202,6 +210,9 @@ pub struct World {
     pub last_impacts: Vec<ImpactEvent>,
     /// Things worth telling the user about the scene (the run goes on).
     pub warnings: Vec<String>,
+    /// What the sag-free start changed (`None` with `simulation.start =
+    /// "rest"`).
+    pub sag_free: Option<SagFreeReport>,
     collider: Collider,
     /// The rings each collider bark vertex (bark, then file foliage)
     /// follows.
@@ -348,6 +359,16 @@ impl World {
             }
         }
         rods.update_derived();
+        let sag_free = match scene.simulation.start {
+            StartState::SagFree => Some(rods.make_sag_free().map_err(|e| match e {
+                RodError::Skeleton(reason) => WorldError::RestState {
+                    origin: origin.to_string(),
+                    reason,
+                },
+                other => WorldError::Rod(other),
+            })?),
+            StartState::Rest => None,
+        };
 
         // The collision trees over leaves and bark (with the file's
         // foliage, which moves with the bark), and the rain over them.
@@ -408,6 +429,7 @@ impl World {
             events: WaterEvents::default(),
             last_impacts: Vec::new(),
             warnings,
+            sag_free,
             collider,
             bark_influences,
             gravity: DVec3::from_array(scene.simulation.gravity),

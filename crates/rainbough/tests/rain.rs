@@ -334,7 +334,9 @@ fn a_paper_impact_hands_over_one_minus_eps_of_the_drops_energy() {
     scene.simulation.steps_per_frame = 100;
     let eps = scene.rain.impact_loss;
     let mut world = World::build(&scene, "single-leaf").unwrap();
-    while world.time() < arrival - 0.02 {
+    // The sag-free leaf waits where the drop was aimed: stop the frames
+    // well before the arrival.
+    while world.time() < arrival - 0.05 {
         world.step_frame().unwrap();
     }
     // Short steps around the impact: backward Euler damps what a step

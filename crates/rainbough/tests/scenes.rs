@@ -14,15 +14,19 @@ use std::path::{Path, PathBuf};
 
 use glam::DVec3;
 use rainbough::mesh::{MeshImport, load_obj};
+use rainbough::rod::Integrator;
 use rainbough::scene::builtin::{BUILTIN, TABLE1_COUNTS, builtin};
-use rainbough::scene::{BranchSource, MeshBranch, Scene};
+use rainbough::scene::{BranchSource, MeshBranch, Scene, StartState};
 use rainbough::skeleton::{SkeletonParams, extract};
 use rainbough::world::World;
 
-/// A built-in scene without its rain: these tests watch the branch settle.
+/// A built-in scene without its rain, started unloaded: these tests watch
+/// the branch sag and settle (the sag-free start has nothing to settle;
+/// tests/rest_state.rs holds it still).
 fn dry(name: &str) -> Scene {
     let mut scene = builtin(name).unwrap();
     scene.rain.enabled = false;
+    scene.simulation.start = StartState::Rest;
     scene
 }
 
@@ -116,7 +120,7 @@ fn small_builtin_scenes_settle_without_drift() {
         let mut scene = dry(name);
         // The paper preset's explicit integrator needs microsecond steps on
         // these petioles; the rest is the same under backward Euler.
-        scene.model.integrator = Some(rainbough::rod::Integrator::BackwardEuler);
+        scene.model.integrator = Some(Integrator::BackwardEuler);
         let mut world = World::build(&scene, name).unwrap();
         let at = settle(&mut world, 20.0);
         eprintln!("{name}: at rest from {at:.2} s");
@@ -125,7 +129,12 @@ fn small_builtin_scenes_settle_without_drift() {
 
 #[test]
 fn the_tree_settles() {
-    let mut world = World::build(&dry("tree"), "tree").unwrap();
+    // One backward Euler step a frame: its numerical damping brings the
+    // 1000 leaves to rest within the test's time.
+    let mut scene = dry("tree");
+    scene.model.integrator = Some(Integrator::BackwardEuler);
+    scene.simulation.steps_per_frame = 1;
+    let mut world = World::build(&scene, "tree").unwrap();
     let at = settle(&mut world, 30.0);
     eprintln!("tree: at rest from {at:.2} s");
 }
@@ -138,8 +147,9 @@ fn mesh_scene(file: &str) -> Scene {
         import: MeshImport::default(),
         skeleton: SkeletonParams::default(),
     });
-    // Two steps per frame: backward Euler's numerical damping brings the
+    // Two backward Euler steps per frame: its numerical damping brings the
     // large low-poly trees to rest within the test's time.
+    scene.model.integrator = Some(Integrator::BackwardEuler);
     scene.simulation.steps_per_frame = 2;
     scene
 }
@@ -386,7 +396,9 @@ fn a_poked_leaf_springs_back_and_rings_down() {
         peak = peak.max(world.leaf_apices()[0].distance(rest));
     }
     let end = world.leaf_apices()[0].distance(rest);
-    assert!(peak > 2e-3, "the poke moved the apex only {peak} m");
+    // 2e-4 N s on a 1.7 g leaf ringing near 5 Hz: about V / omega = 3.7
+    // mm for the whole mass, less for the effective mass at the apex.
+    assert!(peak > 1e-3, "the poke moved the apex only {peak} m");
     assert!(
         end < 1e-3 * peak.max(1e-3) + 1e-6,
         "the apex ended {end} m from rest (peak {peak} m)"

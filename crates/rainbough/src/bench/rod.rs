@@ -8,7 +8,9 @@
 //!   `F L^3 / (3 E I)`;
 //! - `freq`: released from the first Euler-Bernoulli mode shape, no
 //!   gravity, no damping; the first natural frequency from upward zero
-//!   crossings of the tip, against `1.8751^2 / (2 pi L^2) sqrt(E I / mu)`;
+//!   crossings of the tip, against `1.8751^2 / (2 pi L^2) sqrt(E I / mu)`,
+//!   and the damping ratio from the decay of the tip's peaks (logarithmic
+//!   decrement): with no material damping, the integrator's own;
 //! - `twist`: settles under a tip torque about the axis; tip rotation
 //!   against `T L / (G J)`.
 //!
@@ -126,8 +128,8 @@ impl CantileverConfig {
             back_spring_ratio: 0.0,
             sim_time: if static_mode { 2.0 } else { 1.0 },
             dt: match integrator {
-                Integrator::BackwardEuler if static_mode => 5e-3,
-                Integrator::BackwardEuler => 2e-4,
+                Integrator::BackwardEuler | Integrator::Bdf2 if static_mode => 5e-3,
+                Integrator::BackwardEuler | Integrator::Bdf2 => 2e-4,
                 _ => 1e-3,
             },
             integrator,
@@ -194,6 +196,36 @@ pub struct CantileverResult {
     pub rel_error: f64,
     /// Tip speed at the end, m/s (how well a static mode settled).
     pub final_tip_speed: f64,
+    /// `freq` only: damping ratio of the free vibration, from the
+    /// logarithmic decrement `delta` between the first and the last peak
+    /// of the tip, `delta / sqrt(4 pi^2 + delta^2)`; with no material
+    /// damping, the integrator's numerical damping.
+    pub damping_ratio: Option<f64>,
+}
+
+/// The damping ratio of a free vibration from its successive peaks
+/// (logarithmic decrement over all of them), or `None` with fewer than two
+/// positive peaks.
+#[must_use]
+pub fn damping_ratio_from_peaks(peaks: &[f64]) -> Option<f64> {
+    let (first, last) = (*peaks.first()?, *peaks.last()?);
+    if peaks.len() < 2 || first <= 0.0 || last <= 0.0 {
+        return None;
+    }
+    let delta = (first / last).ln() / (peaks.len() - 1) as f64;
+    Some(delta / (4.0 * PI * PI + delta * delta).sqrt())
+}
+
+/// The top of a sampled peak `w0 < w1 >= w2` by the parabola through the
+/// three samples (the samples of a peak miss its top by up to `1 - cos(pi
+/// / samples per period)`, 1.5 % at 18 samples).
+fn parabolic_peak(w0: f64, w1: f64, w2: f64) -> f64 {
+    let curvature = w0 - 2.0 * w1 + w2;
+    if curvature < 0.0 {
+        w1 - (w0 - w2).powi(2) / (8.0 * curvature)
+    } else {
+        w1
+    }
 }
 
 /// Builds the cantilever rod system of a configuration.
@@ -296,6 +328,9 @@ pub fn run_cantilever(cfg: &CantileverConfig) -> Result<CantileverResult, RodErr
     let steps = (cfg.sim_time / cfg.dt).round().max(1.0) as usize;
     let mut crossings: Vec<f64> = Vec::new();
     let mut prev_w = sys.ring_frame(tip)?.origin.z - tip_rest.z;
+    // Released at rest from its largest displacement: the first peak.
+    let mut peaks: Vec<f64> = vec![prev_w];
+    let mut prev_prev_w = f64::NAN;
     let mut substep_dt = cfg.dt;
     let start = Instant::now();
     for _ in 0..steps {
@@ -314,6 +349,10 @@ pub fn run_cantilever(cfg: &CantileverConfig) -> Result<CantileverResult, RodErr
             if prev_w < 0.0 && w >= 0.0 {
                 crossings.push(t0 + cfg.dt * (-prev_w) / (w - prev_w));
             }
+            if prev_w > 0.0 && prev_w > prev_prev_w && prev_w >= w {
+                peaks.push(parabolic_peak(prev_prev_w, prev_w, w));
+            }
+            prev_prev_w = prev_w;
             prev_w = w;
         }
     }
@@ -356,5 +395,9 @@ pub fn run_cantilever(cfg: &CantileverConfig) -> Result<CantileverResult, RodErr
         reference,
         rel_error: (value - reference) / reference,
         final_tip_speed,
+        damping_ratio: match cfg.mode {
+            CantileverMode::Freq => damping_ratio_from_peaks(&peaks),
+            _ => None,
+        },
     })
 }

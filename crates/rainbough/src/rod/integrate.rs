@@ -1,19 +1,36 @@
 //! Time integration of the rod system: `M x'' + D x' + K x = F(t)`
 //! (SPEC.md eq. 3-5).
 //!
-//! Three schemes:
+//! Four schemes:
 //! - [`Integrator::ExplicitEuler`], the paper's: `x += h v; v += h a(x, v)`
 //!   with the old state. Kept for faithful reproduction; it amplifies every
 //!   undamped oscillation a little each step, so stiff rods blow up under
 //!   it unless damped (the blow-up check then stops the run).
 //! - [`Integrator::SymplecticEuler`]: `v += h a(x, v); x += h v`. Energy
 //!   stays bounded for steps under the stability limit.
-//! - [`Integrator::BackwardEuler`] (the default): one Newton step of
+//! - [`Integrator::BackwardEuler`]: one Newton step of
 //!   `v' = v + h M^-1 f(x', v')`, `x' = x + h v'` (Baraff and Witkin 1998),
 //!   solving `(M + h D + h^2 K) dv = h (f - h K v)` with a sparse LDL^T
-//!   factorisation. Stable at any step; it damps oscillations with
-//!   `omega h` near or above 1, so steps well below the period of the
-//!   motion of interest keep it accurate.
+//!   factorisation. Stable at any step, but first order: its numerical
+//!   damping ratio is about `omega h / 2`, so it rings an 8 Hz cantilever
+//!   with a damping ratio of 0.08 at 300 steps a second and damps it out
+//!   in one period at one step a frame.
+//! - [`Integrator::Bdf2`] (the default): the two-step backward
+//!   differentiation formula, `v' = (4 v - v_-) / 3 + c a'`, `x' = (4 x -
+//!   x_-) / 3 + c v'` with `c = 2 h / 3`, linearised as backward Euler is
+//!   (one Newton step, the same sparse LDL^T of `M + c D + c^2 K`). Second
+//!   order and L-stable: the stiff ring and axial modes die within a step
+//!   or two, while an 8 Hz cantilever at 240 steps a second keeps its
+//!   frequency to 1.5 % with a numerical damping ratio of 0.002
+//!   (docs/rod-model.md has the table). Its first step, and any step whose
+//!   length differs from the last, is a backward Euler step.
+//!
+//! Generalized-alpha (Chung and Hulbert 1993) was tried first: on the
+//! cantilever it is more accurate per step, but one linearised step of it
+//! is not robust on the branch scenes, since its velocity overshoots in the
+//! stiff modes (first order in `omega h`) and the springs' turning then
+//! drives the step far from its linearisation: the built-in scenes blew up
+//! at frame-size steps.
 //!
 //! Explicit schemes substep automatically. The limit comes from
 //! Gershgorin bounds `lambda_K >= max eig(M^-1 K)`, `lambda_C >= max
@@ -36,16 +53,20 @@ pub enum Integrator {
     /// Symplectic (semi-implicit) Euler.
     SymplecticEuler,
     /// Linearised backward Euler with a sparse direct solve.
-    #[default]
     BackwardEuler,
+    /// The two-step backward differentiation formula (BDF2), linearised,
+    /// with the same sparse direct solve: second order, L-stable.
+    #[default]
+    Bdf2,
 }
 
 impl Integrator {
     /// All integrators, for listings and benchmarks.
-    pub const ALL: [Self; 3] = [
+    pub const ALL: [Self; 4] = [
         Self::ExplicitEuler,
         Self::SymplecticEuler,
         Self::BackwardEuler,
+        Self::Bdf2,
     ];
 
     /// The name used in files and on the command line.
@@ -55,6 +76,7 @@ impl Integrator {
             Self::ExplicitEuler => "explicit-euler",
             Self::SymplecticEuler => "symplectic-euler",
             Self::BackwardEuler => "backward-euler",
+            Self::Bdf2 => "bdf2",
         }
     }
 
@@ -67,7 +89,7 @@ impl Integrator {
     /// Whether the scheme is explicit (and so substeps).
     #[must_use]
     pub fn is_explicit(self) -> bool {
-        !matches!(self, Self::BackwardEuler)
+        !matches!(self, Self::BackwardEuler | Self::Bdf2)
     }
 }
 
@@ -87,9 +109,33 @@ pub struct StepStats {
 pub(crate) struct Cache {
     bounds: Option<(f64, f64)>,
     implicit: Option<Implicit>,
+    /// BDF2's previous state: positions, velocities and the step that led
+    /// from them to the current state (cleared by
+    /// [`RodSystem::set_state`](super::RodSystem::set_state)).
+    previous: Option<Previous>,
 }
 
-/// The sparse system of the backward Euler step.
+impl Cache {
+    /// Adds an impulsive velocity change of node `i` to BDF2's previous
+    /// state too, so that the step after an impulse carries exactly the
+    /// impulse's momentum: BDF2's `(4 v - v_-) / 3` would otherwise hand
+    /// on 4/3 of a jump that happened between two steps.
+    pub(crate) fn shift_previous_velocity(&mut self, i: usize, dv: DVec3) {
+        if let Some(p) = &mut self.previous {
+            p.velocities[i] += dv;
+        }
+    }
+}
+
+/// The state one step back, for BDF2.
+#[derive(Clone, Debug)]
+struct Previous {
+    positions: Vec<DVec3>,
+    velocities: Vec<DVec3>,
+    step: f64,
+}
+
+/// The sparse system of the implicit steps.
 #[derive(Clone, Debug)]
 struct Implicit {
     /// Block (node) index of each node in elimination order; `NONE` if fixed.
@@ -417,6 +463,7 @@ impl RodSystem {
                 Integrator::ExplicitEuler => self.explicit_substep(h, false),
                 Integrator::SymplecticEuler => self.explicit_substep(h, true),
                 Integrator::BackwardEuler => self.implicit_step(h)?,
+                Integrator::Bdf2 => self.bdf2_step(h)?,
             };
             stats.max_strain = stats.max_strain.max(strain);
             self.time += h;
@@ -435,9 +482,9 @@ impl RodSystem {
                 "explicit-euler amplifies undamped oscillations at any step: use symplectic-euler or backward-euler"
             }
             Integrator::SymplecticEuler => "use backward-euler, or a smaller step",
-            Integrator::BackwardEuler => {
-                "backward-euler is stable at any step, so the loads drove it there: check forces, impulses and \
-                 materials, or take smaller steps"
+            Integrator::BackwardEuler | Integrator::Bdf2 => {
+                "implicit integrators are stable at any step, so the loads drove it there: check forces, impulses \
+                 and materials, or take smaller steps"
             }
         }
     }
@@ -518,20 +565,149 @@ impl RodSystem {
     }
 
     fn implicit_step(&mut self, h: f64) -> Result<f64, RodError> {
-        if self.cache.implicit.is_none() {
-            self.cache.implicit = Some(Implicit::new(self));
-        }
         let mut f = std::mem::take(&mut self.scratch_forces);
         let strain = self.total_forces(&mut f);
-        let mut sys = self.cache.implicit.take().expect("built above");
-        sys.bx.iter_mut().for_each(|a| *a = DMat3::ZERO);
-        // Right-hand side h f, diagonal terms M + h c m + h^2 k_b + h d_b.
+        let mut sys = self.take_implicit();
+        // (M + h D + h^2 K) dv = h f - h K (h v).
         for (blk, &i) in sys.block_node.iter().enumerate() {
-            let diag = self.masses[i] * (1.0 + h * self.mass_damping[i])
-                + h * h * self.back_stiffness[i]
-                + h * self.back_damping[i];
+            sys.rhs[blk] = h * f[i];
+        }
+        let mut hv = std::mem::take(&mut self.scratch_positions);
+        hv.clear();
+        hv.extend(self.velocities.iter().map(|v| h * *v));
+        self.assemble(&mut sys, h, Some(&hv));
+        self.scratch_positions = hv;
+        let result = self.factor_and_solve(&mut sys);
+        if result.is_ok() {
+            for (blk, &i) in sys.block_node.iter().enumerate() {
+                let dv = sys.rhs[blk];
+                self.velocities[i] += dv;
+                self.positions[i] += h * self.velocities[i];
+            }
+        }
+        self.cache.implicit = Some(sys);
+        self.scratch_forces = f;
+        result.map(|()| strain)
+    }
+
+    /// One linearised BDF2 step. With `c = 2 h / 3`, `x' = (4 x - x_-) / 3 +
+    /// c v'` and `M (v' - (4 v - v_-) / 3) = c f(x', v')`; linearising `f`
+    /// at the current state with `x' - x = d + c dv`, `d = (x - x_-) / 3 + c
+    /// v`, gives `(M + c D + c^2 K) dv = c f - c K d - M (v_- - v) / 3`.
+    /// Without a previous state of the same step length it takes a
+    /// backward Euler step (BDF1) and keeps the state for the next.
+    fn bdf2_step(&mut self, h: f64) -> Result<f64, RodError> {
+        let previous = self.cache.previous.take().filter(|p| {
+            // The same step to a relative 1e-9: a frame's steps are equal
+            // up to rounding.
+            (p.step - h).abs() <= 1e-9 * h && p.positions.len() == self.positions.len()
+        });
+        let Some(mut previous) = previous else {
+            let positions = self.positions.clone();
+            let velocities = self.velocities.clone();
+            let strain = self.implicit_step(h)?;
+            self.cache.previous = Some(Previous {
+                positions,
+                velocities,
+                step: h,
+            });
+            return Ok(strain);
+        };
+        let c = 2.0 * h / 3.0;
+        let mut f = std::mem::take(&mut self.scratch_forces);
+        let strain = self.total_forces(&mut f);
+        let mut sys = self.take_implicit();
+        let mut d = std::mem::take(&mut self.scratch_positions);
+        d.clear();
+        d.extend(
+            (0..self.positions.len()).map(|i| {
+                (self.positions[i] - previous.positions[i]) / 3.0 + c * self.velocities[i]
+            }),
+        );
+        for (blk, &i) in sys.block_node.iter().enumerate() {
+            sys.rhs[blk] =
+                c * f[i] - self.masses[i] * (previous.velocities[i] - self.velocities[i]) / 3.0;
+        }
+        self.assemble(&mut sys, c, Some(&d));
+        self.scratch_positions = d;
+        let result = self.factor_and_solve(&mut sys);
+        if result.is_ok() {
+            for (blk, &i) in sys.block_node.iter().enumerate() {
+                let (x, v) = (self.positions[i], self.velocities[i]);
+                let v_new = v + sys.rhs[blk];
+                self.positions[i] = (4.0 * x - previous.positions[i]) / 3.0 + c * v_new;
+                self.velocities[i] = v_new;
+                previous.positions[i] = x;
+                previous.velocities[i] = v;
+            }
+            self.cache.previous = Some(previous);
+        }
+        self.cache.implicit = Some(sys);
+        self.scratch_forces = f;
+        result.map(|()| strain)
+    }
+
+    /// The linear static displacement `u` of the free nodes under `loads`
+    /// (N per node), `K u = loads`, with `K` the springs' stiffness at the
+    /// current state (back springs left out); `None` if `K` is singular,
+    /// that is if the structure is not held rigidly by its clamped roots.
+    pub(crate) fn static_displacement(&mut self, loads: &[DVec3]) -> Option<Vec<DVec3>> {
+        let mut sys = self.take_implicit();
+        sys.bx.iter_mut().for_each(|a| *a = DMat3::ZERO);
+        for s in 0..self.springs.len() {
+            let (a, b) = (self.springs.a[s] as usize, self.springs.b[s] as usize);
+            let (ba, bb) = (sys.node_block[a], sys.node_block[b]);
+            let (k_e, _) = self.springs.stiffness_block(s, &self.positions);
+            if ba != NONE {
+                sys.bx[sys.diag_slot[ba]] += k_e;
+            }
+            if bb != NONE {
+                sys.bx[sys.diag_slot[bb]] += k_e;
+            }
+            if let Some(slot) = sys.off_slot[s] {
+                sys.bx[slot] -= k_e;
+            }
+        }
+        for (blk, &i) in sys.block_node.iter().enumerate() {
+            sys.rhs[blk] = loads[i];
+        }
+        let solved = sys.ldl.factor(&sys.bp, &sys.bi, &sys.bx).is_ok();
+        let mut u = vec![DVec3::ZERO; self.positions.len()];
+        if solved {
+            let mut rhs = std::mem::take(&mut sys.rhs);
+            sys.ldl.solve(&mut rhs);
+            for (blk, &i) in sys.block_node.iter().enumerate() {
+                u[i] = rhs[blk];
+            }
+            sys.rhs = rhs;
+        }
+        self.cache.implicit = Some(sys);
+        (solved && u.iter().all(|v| v.is_finite())).then_some(u)
+    }
+
+    /// The implicit system, built on first use.
+    fn take_implicit(&mut self) -> Implicit {
+        match self.cache.implicit.take() {
+            Some(sys) => sys,
+            None => Implicit::new(self),
+        }
+    }
+
+    /// Fills the block matrix `M + c D + c^2 K` at the current state, where
+    /// `D` holds the mass damping, the back dashpots and the springs'
+    /// dashpots and `K` the springs' stiffness blocks and the back springs.
+    /// With `kd = Some(d)`, also subtracts `c K d` from the right-hand side.
+    fn assemble(&self, sys: &mut Implicit, c: f64, kd: Option<&[DVec3]>) {
+        sys.bx.iter_mut().for_each(|a| *a = DMat3::ZERO);
+        for (blk, &i) in sys.block_node.iter().enumerate() {
+            let m = self.masses[i];
+            let diag = m * (1.0 + c * self.mass_damping[i])
+                + c * c * self.back_stiffness[i]
+                + c * self.back_damping[i];
             sys.bx[sys.diag_slot[blk]] += DMat3::from_diagonal(DVec3::splat(diag));
-            sys.rhs[blk] = h * f[i] - h * h * self.back_stiffness[i] * self.velocities[i];
+            if let Some(d) = kd {
+                sys.rhs[blk] -= c * self.back_stiffness[i] * d[i];
+            }
         }
         for s in 0..self.springs.len() {
             let (a, b) = (self.springs.a[s] as usize, self.springs.b[s] as usize);
@@ -540,30 +716,36 @@ impl RodSystem {
                 continue;
             }
             let (k_e, n) = self.springs.stiffness_block(s, &self.positions);
-            let d = self.springs.damping[s];
+            let damping = self.springs.damping[s];
             let nn = DMat3::from_cols(n * n.x, n * n.y, n * n.z);
-            let block = h * h * k_e + h * d * nn;
-            // h^2 K v term: the spring's K_e (v_b - v_a) goes to a, minus to b.
-            let kv = h * h * (k_e * (self.velocities[b] - self.velocities[a]));
+            let block = c * c * k_e + c * damping * nn;
             if ba != NONE {
                 sys.bx[sys.diag_slot[ba]] += block;
-                sys.rhs[ba] += kv;
             }
             if bb != NONE {
                 sys.bx[sys.diag_slot[bb]] += block;
-                sys.rhs[bb] -= kv;
             }
             if let Some(slot) = sys.off_slot[s] {
                 sys.bx[slot] -= block;
             }
+            if let Some(d) = kd {
+                // -c (K d)_a = c K_e (d_b - d_a) goes to a, minus to b.
+                let kds = c * (k_e * (d[b] - d[a]));
+                if ba != NONE {
+                    sys.rhs[ba] += kds;
+                }
+                if bb != NONE {
+                    sys.rhs[bb] -= kds;
+                }
+            }
         }
-        let factored = sys.ldl.factor(&sys.bp, &sys.bi, &sys.bx);
-        if let Err(e) = factored {
-            let time = self.time;
-            self.cache.implicit = Some(sys);
-            self.scratch_forces = f;
+    }
+
+    /// Factors the assembled matrix and solves for `sys.rhs` in place.
+    fn factor_and_solve(&self, sys: &mut Implicit) -> Result<(), RodError> {
+        if let Err(e) = sys.ldl.factor(&sys.bp, &sys.bi, &sys.bx) {
             return Err(RodError::Unstable {
-                time,
+                time: self.time,
                 reason: format!(
                     "the implicit system lost positive definiteness (pivot {:.3e} at column {})",
                     e.pivot, e.column
@@ -572,14 +754,7 @@ impl RodSystem {
         }
         let mut rhs = std::mem::take(&mut sys.rhs);
         sys.ldl.solve(&mut rhs);
-        for (blk, &i) in sys.block_node.iter().enumerate() {
-            let dv = rhs[blk];
-            self.velocities[i] += dv;
-            self.positions[i] += h * self.velocities[i];
-        }
         sys.rhs = rhs;
-        self.cache.implicit = Some(sys);
-        self.scratch_forces = f;
-        Ok(strain)
+        Ok(())
     }
 }

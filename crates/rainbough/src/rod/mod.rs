@@ -13,7 +13,9 @@
 //!   constants from `EA`, `EI` and `GJ`;
 //! - [`builder`]: skeleton to rings, nodes, masses and springs;
 //! - [`springs`]: the spring set and its forces, energies and Jacobians;
-//! - [`integrate`]: the time integrators and their stability bounds.
+//! - [`integrate`]: the time integrators and their stability bounds;
+//! - [`sag_free`]: rest lengths that make the modelled shape the shape
+//!   under gravity.
 //!
 //! Leaves, water and rain are not here: they talk to rods through forces,
 //! impulses and ring frames.
@@ -21,6 +23,7 @@
 pub mod builder;
 pub mod integrate;
 pub mod material;
+pub mod sag_free;
 mod solve;
 pub mod springs;
 
@@ -30,6 +33,7 @@ use serde::{Deserialize, Serialize};
 pub use builder::{RawSprings, RodSpec};
 pub use integrate::{Integrator, StepStats};
 pub use material::{DampingModel, RodMaterial, SectionStiffness, SegmentSprings};
+pub use sag_free::SagFreeReport;
 pub use springs::{SpringKind, SpringSet};
 
 /// Index of a mass node in a [`RodSystem`].
@@ -158,7 +162,8 @@ pub enum RodRoot {
 pub struct RodParams {
     /// Gravitational acceleration, m/s^2 (default: (0, 0, -9.81), z up).
     pub gravity: DVec3,
-    /// Time integrator (default: backward Euler, stable at any step).
+    /// Time integrator (default: BDF2, second order and stable at any
+    /// step).
     pub integrator: Integrator,
     /// Back springs `S_sb`: ratio of the frequency `sqrt(k_sb / m)` of each
     /// node's back spring to its rod's first bending frequency; 0 turns them
@@ -186,7 +191,7 @@ impl Default for RodParams {
     fn default() -> Self {
         Self {
             gravity: DVec3::new(0.0, 0.0, -9.81),
-            integrator: Integrator::BackwardEuler,
+            integrator: Integrator::Bdf2,
             back_spring_ratio: 0.0,
             explicit_safety: 0.9,
             auto_substep: true,
@@ -327,6 +332,7 @@ pub struct RodSystem {
     // Scratch of the pipeline.
     scratch_forces: Vec<DVec3>,
     scratch_frames: Vec<Frame>,
+    scratch_positions: Vec<DVec3>,
     // Derived data, rebuilt when the structure or the masses change.
     cache: integrate::Cache,
 }
@@ -358,6 +364,7 @@ impl RodSystem {
             springs: SpringSet::default(),
             spring_rod: Vec::new(),
             scratch_forces: Vec::new(),
+            scratch_positions: Vec::new(),
             scratch_frames: Vec::new(),
             cache: integrate::Cache::default(),
         })
@@ -567,6 +574,7 @@ impl RodSystem {
             let v1 = v0 + w * impulse * self.inv_masses[i];
             gained += 0.5 * self.masses[i] * (v1.length_squared() - v0.length_squared());
             self.velocities[i] = v1;
+            self.cache.shift_previous_velocity(i, v1 - v0);
         }
         Ok(gained)
     }

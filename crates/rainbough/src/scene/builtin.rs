@@ -132,7 +132,6 @@ pub fn builtin(name: &str) -> Result<Scene, SceneError> {
                 mesh_cols: 3,
                 ..LeafParams::default()
             }];
-            scene.simulation.steps_per_frame = 1;
         }
         _ => {
             return Err(SceneError::UnknownBuiltin {

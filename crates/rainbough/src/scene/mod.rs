@@ -124,11 +124,44 @@ pub enum RetentionModel {
     Constant,
 }
 
+/// The state the rods start in (SPEC.md section 2, "Rest state").
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum StartState {
+    /// Rest lengths chosen so that the modelled shape is the static
+    /// equilibrium under gravity and the leaves' weight: nothing moves
+    /// until rain falls.
+    #[default]
+    SagFree,
+    /// The modelled shape is the unloaded one: the branch sags at t = 0.
+    Rest,
+}
+
+impl StartState {
+    /// Every start state.
+    pub const ALL: [Self; 2] = [Self::SagFree, Self::Rest];
+
+    /// The name used in scene files.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::SagFree => "sag-free",
+            Self::Rest => "rest",
+        }
+    }
+
+    /// Parses a name as written by [`StartState::name`].
+    #[must_use]
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|s| s.name() == name)
+    }
+}
+
 /// Model choices; unset ones follow the preset.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ModelChoices {
-    /// Rod integrator (physical: backward-euler; paper: symplectic-euler,
+    /// Rod integrator (physical: bdf2; paper: symplectic-euler,
     /// the explicit Euler of mass-spring animation: the literal forward
     /// Euler, `explicit-euler`, amplifies every undamped oscillation at any
     /// step).
@@ -249,12 +282,18 @@ pub struct SimulationSection {
     pub duration: f64,
     /// Frames per simulated second (default: 30).
     pub frame_rate: f64,
-    /// Rod steps per frame (default: 10; explicit integrators substep
-    /// further as they need). Backward Euler damps motions with
-    /// `omega h` near 1, so more steps let leaves ring longer.
+    /// Rod steps per frame (default: 8; explicit integrators substep
+    /// further as they need). At 30 frames a second, BDF2's 8 steps keep
+    /// an 8 Hz mode's frequency within 1.6 % and add 0.002 of damping
+    /// ratio (docs/rod-model.md); backward Euler damps motions with `omega
+    /// h` near 1 and needs far more steps to let leaves ring.
     pub steps_per_frame: usize,
     /// Seed of every random choice (default: 1).
     pub seed: u64,
+    /// The state the rods start in (default: sag-free: the modelled shape
+    /// is the shape under gravity; `rest`: unloaded, so the branch sags at
+    /// t = 0 as in the paper).
+    pub start: StartState,
     /// Gravity, m/s^2, z up (default: [0, 0, -9.81]).
     pub gravity: [f64; 3],
     /// Scripted pokes (default: none).
@@ -266,8 +305,9 @@ impl Default for SimulationSection {
         Self {
             duration: 2.0,
             frame_rate: 30.0,
-            steps_per_frame: 10,
+            steps_per_frame: 8,
             seed: 1,
+            start: StartState::SagFree,
             gravity: [0.0, 0.0, -9.81],
             pokes: Vec::new(),
         }
@@ -516,7 +556,7 @@ impl Scene {
             integrator: self.model.integrator.unwrap_or(if paper {
                 Integrator::SymplecticEuler
             } else {
-                Integrator::BackwardEuler
+                Integrator::Bdf2
             }),
             back_spring_ratio: self.model.back_spring_ratio.unwrap_or(if paper {
                 0.5

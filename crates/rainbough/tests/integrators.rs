@@ -1,0 +1,73 @@
+//! The integrators at frame-size steps (SPEC.md section 2, "Time
+//! integration at frame-size steps"): a viewer sees the slow modes, so the
+//! default integrator must keep an 8 Hz cantilever's first frequency within
+//! 2 % and add under 0.01 of damping ratio at the step the scenes use (8
+//! steps of a 1/30 s frame), while backward Euler at that step damps it
+//! twenty times more.
+//!
+//! The cantilever is `bench rod --mode freq --elements 20`: L = 0.30 m, r =
+//! 2.5 mm, E = 1 GPa, 900 kg/m^3, f1 = 8.1925 Hz by Euler-Bernoulli. The
+//! damping ratio is measured from the logarithmic decrement of the tip's
+//! peaks; the measurement itself is checked against a known material
+//! damping ratio.
+
+use rainbough::bench::rod::{CantileverConfig, CantileverMode, CantileverResult, run_cantilever};
+use rainbough::rod::{DampingModel, Integrator};
+use rainbough::scene::SimulationSection;
+
+fn free_vibration(integrator: Integrator, dt: f64, damping_ratio: f64) -> CantileverResult {
+    let mut cfg = CantileverConfig::new(CantileverMode::Freq, 20, integrator);
+    cfg.dt = dt;
+    cfg.material.damping_ratio = damping_ratio;
+    cfg.material.damping_model = Some(DampingModel::Mass);
+    run_cantilever(&cfg).unwrap()
+}
+
+/// The rod step of the built-in scenes: a frame over its steps.
+fn scene_step() -> f64 {
+    let sim = SimulationSection::default();
+    1.0 / sim.frame_rate / sim.steps_per_frame as f64
+}
+
+#[test]
+fn bdf2_rings_true_at_the_scenes_step_and_backward_euler_does_not() {
+    let h = scene_step();
+    let bdf2 = free_vibration(Integrator::Bdf2, h, 0.0);
+    let be = free_vibration(Integrator::BackwardEuler, h, 0.0);
+    let (zb, ze) = (bdf2.damping_ratio.unwrap(), be.damping_ratio.unwrap());
+    eprintln!(
+        "h = {h:.5} s: bdf2 f1 error {:+.2} %, damping {zb:.4}; backward Euler {:+.2} %, {ze:.4}",
+        bdf2.rel_error * 100.0,
+        be.rel_error * 100.0
+    );
+    assert!(bdf2.rel_error.abs() <= 0.02, "{bdf2:?}");
+    assert!(zb <= 0.01, "{bdf2:?}");
+    // Backward Euler's damping ratio is about omega h / 2 = 0.107 here.
+    assert!(ze > 0.05, "{be:?}");
+    assert_eq!(Integrator::default(), Integrator::Bdf2);
+}
+
+#[test]
+fn bdf2_converges_at_second_order_in_the_step() {
+    // The time-converged frequency of the 20-prism rod, then the error of
+    // the step alone at h and h / 2: halving the step quarters it.
+    let f0 = free_vibration(Integrator::Bdf2, 1e-4, 0.0).value;
+    let e = |h: f64| (free_vibration(Integrator::Bdf2, h, 0.0).value - f0) / f0;
+    let (e1, e2, e3) = (e(1.0 / 120.0), e(1.0 / 240.0), e(1.0 / 480.0));
+    let (r1, r2) = (e1 / e2, e2 / e3);
+    eprintln!("bdf2 step errors {e1:.3e}, {e2:.3e}, {e3:.3e}: ratios {r1:.2}, {r2:.2}");
+    assert!((3.0..5.0).contains(&r1), "{r1}");
+    assert!((3.0..5.0).contains(&r2), "{r2}");
+}
+
+#[test]
+fn the_damping_ratio_measurement_recovers_a_known_material_damping() {
+    // Mass-proportional damping of ratio 0.02 on the first mode, at a step
+    // small enough for no numerical damping (2e-4 s: 0.0002 by the
+    // zero-damping run). Rayleigh's estimate of the reference frequency is
+    // within 0.02 % of f1, so the ratio on the mode is 0.02.
+    let r = free_vibration(Integrator::Bdf2, 2e-4, 0.02);
+    let z = r.damping_ratio.unwrap();
+    eprintln!("material damping 0.02: measured {z:.5}");
+    assert!((z - 0.02).abs() < 0.002, "{z}");
+}
