@@ -1,19 +1,8 @@
 //! End-to-end tests of the `rainbough` command: output format, exit codes.
 
-use std::process::{Command, Output};
+mod common;
 
-fn rainbough(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_rainbough"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
-
-fn last_json(out: &Output) -> serde_json::Value {
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    let last = stdout.lines().last().expect("some output");
-    serde_json::from_str(last).unwrap_or_else(|e| panic!("last line is not JSON ({e}): {last}"))
-}
+use common::{last_json, rainbough, temp_path};
 
 #[test]
 fn bench_rod_sag_json_has_the_documented_keys() {
@@ -154,7 +143,7 @@ fn bench_terminal_velocity_json_matches_gunn_kinzer() {
 
 #[test]
 fn run_gives_the_same_summary_bytes_on_one_and_two_threads() {
-    let dir = std::env::temp_dir().join(format!("rainbough-cli-threads-{}", std::process::id()));
+    let dir = temp_path("threads");
     let mut bytes = Vec::new();
     for threads in ["1", "2"] {
         let out_dir = dir.join(threads);
@@ -317,7 +306,7 @@ fn speed_benches_refuse_bad_input_with_code_2() {
 #[cfg(not(feature = "gpu"))]
 #[test]
 fn render_gpu_without_the_feature_says_how_to_build_it() {
-    let dir = std::env::temp_dir().join(format!("rainbough-cli-gpu-{}", std::process::id()));
+    let dir = temp_path("gpu");
     let out = rainbough(&[
         "run",
         "--render",

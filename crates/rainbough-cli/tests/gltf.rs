@@ -7,25 +7,20 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+mod common;
+
+use common::{missing, temp_path};
+
 fn support(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("tests/support")
         .join(name)
 }
 
-fn missing(what: &str) {
-    assert!(
-        std::env::var_os("RAINBOUGH_REQUIRE_TOOLS").is_none(),
-        "{what} is required (RAINBOUGH_REQUIRE_TOOLS is set) but not found"
-    );
-    eprintln!("skipped: {what} not found");
-}
-
 /// Runs the default scene for `seconds` and returns its output folder and
 /// summary.
 fn run(name: &str, seconds: &str) -> (PathBuf, serde_json::Value) {
-    let dir = std::env::temp_dir().join(format!("rainbough-gltf-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let dir = temp_path(name);
     let out = Command::new(env!("CARGO_BIN_EXE_rainbough"))
         .args([
             "run",

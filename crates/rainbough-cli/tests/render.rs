@@ -3,33 +3,12 @@
 //! and pass, unless `RAINBOUGH_REQUIRE_TOOLS` is set (CI sets it), which
 //! turns a missing tool into a failure.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
-fn rainbough(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_rainbough"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
+use std::path::Path;
+use std::process::Command;
 
-fn have(program: &str) -> bool {
-    let found = Command::new(program).arg("-version").output().is_ok();
-    if !found {
-        assert!(
-            std::env::var_os("RAINBOUGH_REQUIRE_TOOLS").is_none(),
-            "{program} is required (RAINBOUGH_REQUIRE_TOOLS is set) but not installed"
-        );
-        eprintln!("skipped: {program} is not installed (apt-get install povray ffmpeg)");
-    }
-    found
-}
-
-fn temp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("rainbough-render-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    dir
-}
+use common::{have, rainbough, temp_path};
 
 fn ffprobe(file: &Path) -> (u64, u32, u32) {
     let out = Command::new("ffprobe")
@@ -61,7 +40,7 @@ fn povray_renders_the_default_scene_and_ffmpeg_makes_the_video() {
     if !(have("povray") && have("ffmpeg") && have("ffprobe")) {
         return;
     }
-    let dir = temp("default");
+    let dir = temp_path("default");
     let out = rainbough(&[
         "run",
         "--duration",
@@ -120,8 +99,8 @@ fn povray_renders_the_default_scene_and_ffmpeg_makes_the_video() {
 
 #[test]
 fn without_povray_the_run_still_writes_everything_else_and_says_how_to_get_it() {
-    let dir = temp("nopov");
-    let empty = temp("empty-path");
+    let dir = temp_path("nopov");
+    let empty = temp_path("empty-path");
     std::fs::create_dir_all(&empty).unwrap();
     let out = Command::new(env!("CARGO_BIN_EXE_rainbough"))
         .args([
@@ -148,7 +127,7 @@ fn without_povray_the_run_still_writes_everything_else_and_says_how_to_get_it() 
 
 #[test]
 fn an_output_folder_that_cannot_be_written_fails_before_the_run() {
-    let dir = temp("file");
+    let dir = temp_path("file");
     std::fs::write(&dir, b"a file").unwrap();
     let out = rainbough(&["run", "--quiet", "--out", dir.join("sub").to_str().unwrap()]);
     assert_eq!(out.status.code(), Some(2));
@@ -159,7 +138,7 @@ fn an_output_folder_that_cannot_be_written_fails_before_the_run() {
 
 #[test]
 fn the_preview_renderer_draws_every_frame_and_ffmpeg_makes_the_video() {
-    let dir = temp("preview");
+    let dir = temp_path("preview");
     let out = rainbough(&[
         "run",
         "--duration",

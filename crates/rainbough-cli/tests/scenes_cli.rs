@@ -2,47 +2,16 @@
 //! input: every case exits with code 2 and a message naming the file and
 //! the field or line, never a panic.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
-fn rainbough(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_rainbough"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("the binary runs")
-}
+use std::path::Path;
 
-fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("rainbough-cli-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-/// Asserts exit code 2 and that stderr contains every needle.
-fn refused(o: &Output, needles: &[&str]) {
-    let e = stderr(o);
-    assert_eq!(
-        o.status.code(),
-        Some(2),
-        "expected exit code 2, got {:?}: {e}",
-        o.status.code()
-    );
-    assert!(!e.contains("panicked"), "{e}");
-    for n in needles {
-        assert!(e.contains(n), "message lacks {n:?}: {e}");
-    }
-}
+use common::{rainbough_in, refused, stderr, temp_dir};
 
 #[test]
 fn scenes_lists_the_builtins() {
     let d = temp_dir("scenes");
-    let o = rainbough(&["scenes"], &d);
+    let o = rainbough_in(&["scenes"], &d);
     let text = String::from_utf8_lossy(&o.stdout);
     for name in [
         "default",
@@ -59,11 +28,11 @@ fn scenes_lists_the_builtins() {
 #[test]
 fn init_writes_a_scene_that_validates_and_runs() {
     let d = temp_dir("init");
-    let o = rainbough(&["init", "my.toml"], &d);
+    let o = rainbough_in(&["init", "my.toml"], &d);
     assert!(o.status.success(), "{}", stderr(&o));
-    let o = rainbough(&["init", "my.toml"], &d);
+    let o = rainbough_in(&["init", "my.toml"], &d);
     refused(&o, &["my.toml exists", "--force"]);
-    let o = rainbough(&["validate", "my.toml", "--json"], &d);
+    let o = rainbough_in(&["validate", "my.toml", "--json"], &d);
     assert!(o.status.success(), "{}", stderr(&o));
     let last = String::from_utf8_lossy(&o.stdout)
         .lines()
@@ -76,7 +45,7 @@ fn init_writes_a_scene_that_validates_and_runs() {
     ] {
         assert!(v[key].as_u64().is_some_and(|n| n > 0), "{key} in {v}");
     }
-    let o = rainbough(
+    let o = rainbough_in(
         &[
             "run",
             "my.toml",
@@ -102,7 +71,7 @@ fn validate_a_bare_mesh() {
     let d = temp_dir("mesh");
     let mesh = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../rainbough/tests/data/meshes/quaternius-willow-y-fork-branch.obj");
-    let o = rainbough(
+    let o = rainbough_in(
         &[
             "validate",
             "--mesh",
@@ -118,7 +87,7 @@ fn validate_a_bare_mesh() {
     assert!(o.status.success(), "{}", stderr(&o));
     // The same mesh read as centimetres is a hundred times smaller but
     // still a branch.
-    let o = rainbough(
+    let o = rainbough_in(
         &["validate", "--mesh", mesh.to_str().unwrap(), "--unit", "cm"],
         &d,
     );
@@ -128,13 +97,16 @@ fn validate_a_bare_mesh() {
 #[test]
 fn a_missing_scene_file() {
     let d = temp_dir("missing");
-    refused(&rainbough(&["validate", "nope.toml"], &d), &["nope.toml"]);
     refused(
-        &rainbough(&["validate", "--mesh", "nope.obj"], &d),
+        &rainbough_in(&["validate", "nope.toml"], &d),
+        &["nope.toml"],
+    );
+    refused(
+        &rainbough_in(&["validate", "--mesh", "nope.obj"], &d),
         &["nope.obj"],
     );
     refused(
-        &rainbough(&["validate", "--builtin", "forest"], &d),
+        &rainbough_in(&["validate", "--builtin", "forest"], &d),
         &["forest", "default"],
     );
 }
@@ -142,7 +114,7 @@ fn a_missing_scene_file() {
 fn scene_error(name: &str, text: &str, needles: &[&str]) {
     let d = temp_dir(name);
     std::fs::write(d.join("s.toml"), text).unwrap();
-    refused(&rainbough(&["validate", "s.toml"], &d), needles);
+    refused(&rainbough_in(&["validate", "s.toml"], &d), needles);
 }
 
 #[test]
@@ -208,7 +180,7 @@ fn out_of_range_and_non_finite_numbers() {
 fn obj_error(name: &str, obj: &str, needles: &[&str]) {
     let d = temp_dir(name);
     std::fs::write(d.join("m.obj"), obj).unwrap();
-    refused(&rainbough(&["validate", "--mesh", "m.obj"], &d), needles);
+    refused(&rainbough_in(&["validate", "--mesh", "m.obj"], &d), needles);
 }
 
 #[test]
@@ -272,12 +244,12 @@ fn bad_leaf_textures() {
     )
     .unwrap();
     refused(
-        &rainbough(&["validate", "a.toml"], &d),
+        &rainbough_in(&["validate", "a.toml"], &d),
         &["notpng.png", "not a PNG"],
     );
     std::fs::write(d.join("b.toml"), "[[leaves]]\ncolour_png = \"small.png\"\n").unwrap();
     refused(
-        &rainbough(&["validate", "b.toml"], &d),
+        &rainbough_in(&["validate", "b.toml"], &d),
         &["small.png", "16 x 16", "128 x 128"],
     );
     // A full-size PNG with an alpha outline works.
@@ -293,7 +265,7 @@ fn bad_leaf_textures() {
         "[[leaves]]\noutline_png = \"outline.png\"\n",
     )
     .unwrap();
-    let o = rainbough(&["validate", "c.toml"], &d);
+    let o = rainbough_in(&["validate", "c.toml"], &d);
     assert!(o.status.success(), "{}", stderr(&o));
 }
 
@@ -302,11 +274,11 @@ fn an_output_path_that_is_a_file_is_refused_before_running() {
     let d = temp_dir("outfile");
     std::fs::write(d.join("afile"), "x").unwrap();
     refused(
-        &rainbough(&["run", "--builtin", "single-leaf", "--out", "afile"], &d),
+        &rainbough_in(&["run", "--builtin", "single-leaf", "--out", "afile"], &d),
         &["afile", "is a file"],
     );
     std::fs::create_dir_all(d.join("adir")).unwrap();
-    refused(&rainbough(&["init", "adir"], &d), &["adir", "folder"]);
+    refused(&rainbough_in(&["init", "adir"], &d), &["adir", "folder"]);
 }
 
 #[test]
@@ -321,7 +293,7 @@ fn an_explicit_integrator_with_dashpots_is_refused_at_once() {
     )
     .unwrap();
     let start = std::time::Instant::now();
-    let o = rainbough(
+    let o = rainbough_in(
         &[
             "run",
             "s.toml",
@@ -347,7 +319,7 @@ fn an_explicit_integrator_with_dashpots_is_refused_at_once() {
         "[model]\nintegrator = \"symplectic-euler\"\ndamping = \"mass\"\n",
     )
     .unwrap();
-    let o = rainbough(
+    let o = rainbough_in(
         &[
             "run",
             "m.toml",

@@ -12,9 +12,11 @@
 
 pub mod bench;
 pub mod collide;
+pub mod error;
 pub mod export;
 pub mod leaf;
 pub mod mesh;
+pub mod names;
 pub mod plot;
 pub mod rain;
 pub mod render;

@@ -26,6 +26,12 @@ use std::time::Instant;
 use pov::Quality;
 use tools::ToolError;
 
+/// The narrowest or lowest picture the renderers draw, pixels (the scene's
+/// `camera.width` and `camera.height` have the same range).
+pub const MIN_PIXELS: u32 = 16;
+/// The widest or tallest picture the renderers draw, pixels.
+pub const MAX_PIXELS: u32 = 16384;
+
 /// What [`render_frames`] did.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct RenderReport {

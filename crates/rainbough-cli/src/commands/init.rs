@@ -1,0 +1,21 @@
+//! `rainbough init`: a commented starter scene.
+
+use rainbough::scene::STARTER;
+
+use crate::args::InitArgs;
+use crate::bad_input;
+
+pub fn init(args: &InitArgs) -> anyhow::Result<()> {
+    let path = args.path.display();
+    if args.path.is_dir() {
+        return Err(bad_input(format!("{path} is a folder; give a file name")));
+    }
+    if args.path.exists() && !args.force {
+        return Err(bad_input(format!(
+            "{path} exists; pass --force to overwrite it"
+        )));
+    }
+    rainbough::export::write_atomic(&args.path, STARTER.as_bytes())?;
+    eprintln!("wrote {path}; check it with: rainbough validate {path}");
+    Ok(())
+}

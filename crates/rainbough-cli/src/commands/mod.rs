@@ -1,0 +1,63 @@
+//! One module per subcommand (or family), and what they share: loading the
+//! scene the arguments name, and the worker threads.
+
+pub mod bench;
+pub mod init;
+pub mod render;
+pub mod run;
+pub mod scenes;
+pub mod validate;
+
+use anyhow::Context as _;
+use rainbough::mesh::MeshImport;
+use rainbough::scene::{BranchSource, MeshBranch, Scene, builtin};
+use rainbough::world::World;
+
+use crate::args::SceneArgs;
+use crate::bad_input;
+
+/// The scene the arguments name, and how to name it in messages.
+fn load_scene(args: &SceneArgs) -> anyhow::Result<(Scene, String)> {
+    if let Some(path) = &args.scene {
+        let scene = Scene::load(path)?;
+        return Ok((scene, path.display().to_string()));
+    }
+    if let Some(path) = &args.mesh {
+        let mut scene = builtin::builtin("default")?;
+        scene.name = path
+            .file_stem()
+            .map_or("mesh".into(), |s| s.to_string_lossy().into_owned());
+        scene.branch.source = BranchSource::Mesh(MeshBranch {
+            file: path.clone(),
+            import: MeshImport::from(args),
+            skeleton: Default::default(),
+        });
+        return Ok((scene, path.display().to_string()));
+    }
+    let name = args.builtin.as_deref().unwrap_or("default");
+    let scene = builtin::builtin(name)?;
+    Ok((scene, format!("built-in scene {name}")))
+}
+
+/// Builds the world of `scene`, printing its warnings.
+fn build_world(scene: &Scene, origin: &str) -> anyhow::Result<World> {
+    let world = World::build(scene, origin)?;
+    for w in &world.warnings {
+        eprintln!("warning: {origin}: {w}");
+    }
+    Ok(world)
+}
+
+/// Sets the number of worker threads (once, before any parallel work).
+fn set_threads(threads: Option<usize>) -> anyhow::Result<()> {
+    let Some(n) = threads else {
+        return Ok(());
+    };
+    if n == 0 {
+        return Err(bad_input("--threads 0: give at least one thread"));
+    }
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(n)
+        .build_global()
+        .with_context(|| format!("cannot start {n} threads"))
+}

@@ -1,0 +1,97 @@
+//! `rainbough render`: POV-Ray scenes into frames, frames into video.
+
+use std::path::Path;
+
+use anyhow::Context as _;
+use rainbough::render::tools;
+use rainbough::scene::CameraSection;
+
+use crate::args::{EngineArg, PictureArgs, RenderArgs, check_size};
+use crate::bad_input;
+use crate::output::progress_bar;
+
+pub fn render(args: &RenderArgs) -> anyhow::Result<()> {
+    if !args.out.join("pov").is_dir() {
+        return Err(bad_input(format!(
+            "{} has no pov/ folder: make one with `rainbough run --render povray --out {}`",
+            args.out.display(),
+            args.out.display()
+        )));
+    }
+    if !(args.fps.is_finite() && args.fps > 0.0) {
+        return Err(bad_input(format!(
+            "--fps {}: expected a rate > 0",
+            args.fps
+        )));
+    }
+    let EngineArg::Povray = args.engine;
+    let camera = CameraSection::default();
+    let size = args.pictures.size((camera.width, camera.height))?;
+    render_and_video(&args.out, &args.pictures, size, args.fps, args.quiet)
+}
+
+/// Renders the POV-Ray scenes in `out_dir`/pov/ at `size`, then the video.
+pub fn render_and_video(
+    out_dir: &Path,
+    pictures: &PictureArgs,
+    size: (u32, u32),
+    fps: f64,
+    quiet: bool,
+) -> anyhow::Result<()> {
+    check_size(size)?;
+    let (width, height) = size;
+    let quality = pictures.quality;
+    let jobs = pictures.jobs();
+    let bar = progress_bar(
+        rainbough::render::pov_scenes(out_dir).len() as u64,
+        "povray {bar:40} frame {pos}/{len}  {per_sec}  eta {eta}",
+        quiet,
+    );
+    let report = rainbough::render::render_frames(out_dir, jobs, width, height, quality, |d, _| {
+        bar.set_position(d as u64);
+    })
+    .with_context(|| {
+        format!(
+            "rendering {} (the scenes are in {}/pov/; `rainbough render {}` renders them once POV-Ray is there)",
+            out_dir.display(),
+            out_dir.display(),
+            out_dir.display()
+        )
+    })?;
+    bar.finish_and_clear();
+    for w in &report.warnings {
+        eprintln!("povray warning: {w}");
+    }
+    if !quiet {
+        eprintln!(
+            "povray: {} frames rendered at {width} x {height} ({} quality, {:.2} s per frame with {jobs} jobs), {} already there; frames in {}/frames/",
+            report.rendered,
+            quality.name(),
+            report.seconds_per_frame,
+            report.skipped,
+            out_dir.display()
+        );
+    }
+    if pictures.no_video {
+        return Ok(());
+    }
+    make_video(out_dir, report.first_frame.unwrap_or(0), fps, quiet)
+}
+
+/// rain.mp4 and rain.gif from frames/, or a note on how to get them.
+pub fn make_video(out_dir: &Path, first: u64, fps: f64, quiet: bool) -> anyhow::Result<()> {
+    if !tools::available("ffmpeg") {
+        eprintln!(
+            "no video: ffmpeg is not installed (on Debian or Ubuntu: apt-get install ffmpeg); the frames are in {}/frames/",
+            out_dir.display()
+        );
+        return Ok(());
+    }
+    let made = tools::video(out_dir, first, fps)?;
+    if !quiet {
+        for m in made {
+            eprintln!("wrote {}", m.display());
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,47 @@
+//! `rainbough validate`: what a scene builds.
+
+use rainbough::world::WorldCounts;
+use serde::Serialize;
+
+use super::{build_world, load_scene};
+use crate::args::ValidateArgs;
+
+/// The JSON line: the counts, named by the scene.
+#[derive(Serialize)]
+struct Validated<'a> {
+    scene: &'a str,
+    #[serde(flatten)]
+    counts: &'a WorldCounts,
+}
+
+pub fn validate(args: &ValidateArgs) -> anyhow::Result<()> {
+    let (scene, origin) = load_scene(&args.scene)?;
+    let world = build_world(&scene, &origin)?;
+    let c = world.counts();
+    let model = &world.model;
+    out!("{origin}: valid");
+    let preset = model.preset.name();
+    out!("  preset {preset}, integrator {}", model.integrator.name());
+    out!(
+        "  rods {} ({} petioles), rings {}, nodes {}, springs {} (+{} back springs)",
+        c.rods,
+        c.petioles,
+        c.rings,
+        c.nodes,
+        c.springs,
+        c.back_springs
+    );
+    out!("  leaves {}, grid sizes {:?}", c.leaves, c.grid_sizes);
+    out!("  mesh vertices {}, facets {}", c.vertices, c.facets);
+    out!(
+        "  memory estimate {:.1} MiB",
+        c.memory_estimate_bytes as f64 / f64::from(1 << 20)
+    );
+    if args.json {
+        crate::output::json(&Validated {
+            scene: &scene.name,
+            counts: &c,
+        });
+    }
+    Ok(())
+}
