@@ -17,7 +17,6 @@ pub mod export;
 pub mod leaf;
 pub mod mesh;
 pub mod names;
-pub mod plot;
 pub mod rain;
 pub mod render;
 pub mod rod;

@@ -24,9 +24,19 @@
 //!   average (no rebound).
 
 use glam::{DMat3, DVec3};
+use serde::{Deserialize, Serialize};
 
 use crate::rod::{NodeId, RodError, RodSystem};
-use crate::scene::ImpactModel;
+
+/// Impact model (SPEC.md section 5).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ImpactModel {
+    /// Momentum handed over, conserved exactly.
+    Physical,
+    /// The drop's kinetic energy, less a share lost to heat.
+    Paper,
+}
 
 /// The free nodes under a hit, as a rigid body for the instant of an
 /// impact.

@@ -20,6 +20,10 @@ use crate::skeleton::SkeletonParams;
 use crate::skeleton::procedural::{PetiolePlacement, ProceduralBranch};
 use crate::water::leaf::WaterParams;
 
+// The model enums live with the subsystem that uses them.
+pub use crate::collide::impact::ImpactModel;
+pub use crate::water::{PressureModel, RetentionModel};
+
 /// Most leaves a scene may have.
 pub const MAX_LEAVES: usize = 100_000;
 
@@ -92,36 +96,6 @@ impl Preset {
             Self::Paper => "paper",
         }
     }
-}
-
-/// Impact model (SPEC.md section 5).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum ImpactModel {
-    /// Momentum handed over, conserved exactly.
-    Physical,
-    /// The drop's kinetic energy, less a share lost to heat.
-    Paper,
-}
-
-/// Pressure of water on a leaf (SPEC.md section 6).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum PressureModel {
-    /// Reaction forces at the drop's point.
-    Physical,
-    /// `P = -G2` scaled by `phi = d / L`.
-    Paper,
-}
-
-/// What holds a drop at rest on a leaf (SPEC.md section 6).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum RetentionModel {
-    /// Furmidge's contact-angle-hysteresis force.
-    Furmidge,
-    /// The paper's constant hydrophilic force H.
-    Constant,
 }
 
 /// Model choices; unset ones follow the preset.

@@ -31,7 +31,26 @@ use serde::{Deserialize, Serialize};
 use super::WATER_DENSITY;
 use super::drop::{cap_height, footprint_radius, furmidge_retention, sphere_radius};
 use crate::leaf::{LeafTemplate, blade_point};
-use crate::scene::{PressureModel, RetentionModel};
+
+/// Pressure of water on a leaf (SPEC.md section 6).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PressureModel {
+    /// Reaction forces at the drop's point.
+    Physical,
+    /// `P = -G2` scaled by `phi = d / L`.
+    Paper,
+}
+
+/// What holds a drop at rest on a leaf (SPEC.md section 6).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum RetentionModel {
+    /// Furmidge's contact-angle-hysteresis force.
+    Furmidge,
+    /// The paper's constant hydrophilic force H.
+    Constant,
+}
 
 /// Parameters of water on leaves (the scene's `[water]` table).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

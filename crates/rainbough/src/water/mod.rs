@@ -12,6 +12,8 @@ pub mod drop;
 pub mod leaf;
 pub mod maps;
 
+pub use leaf::{PressureModel, RetentionModel};
+
 use serde::{Deserialize, Serialize};
 
 /// Density of water at 20 C, kg/m^3.

@@ -6,8 +6,8 @@ use std::path::{Path, PathBuf};
 
 use plotters::prelude::*;
 
+use super::RunSummary;
 use crate::export::{ExportError, write_atomic};
-use crate::run::RunSummary;
 
 const COLOURS: [RGBColor; 8] = [
     RGBColor(31, 119, 180),

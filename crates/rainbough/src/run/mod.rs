@@ -2,7 +2,9 @@
 //! meshes per frame (`frames/frame_NNNNN.obj`), POV-Ray scenes per frame
 //! (`pov/`, on request), `summary.json` (deterministic: the same scene and
 //! seed give the same bytes), `timings.json` (wall-clock stage timings,
-//! which are not) and the plots (`plots/*.svg`).
+//! which are not) and the plots (`plots/*.svg`, [`plot`]).
+
+pub mod plot;
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -324,7 +326,7 @@ pub fn run_with(
     write_atomic(&options.out_dir.join("summary.json"), json.as_bytes())?;
     let json = serde_json::to_string_pretty(&timings).expect("timings serialise");
     write_atomic(&options.out_dir.join("timings.json"), json.as_bytes())?;
-    crate::plot::write_plots(&summary, &options.out_dir.join("plots"))?;
+    plot::write_plots(&summary, &options.out_dir.join("plots"))?;
     if options.gltf {
         crate::export::gltf::write_glb(world, &gltf, &options.out_dir.join("anim.glb"))?;
     }
