@@ -12,8 +12,8 @@ use rainbough::bench::speed::{configure, tree_scene};
 use rainbough::leaf::{LeafParams, LeafTemplate};
 use rainbough::rod::Integrator;
 use rainbough::scene::builtin::builtin;
-use rainbough::water::leaf::{LeafMotion, LeafWater, WaterParams};
 use rainbough::water::maps::LeafMaps;
+use rainbough::water::{LeafMotion, LeafWater, WaterParams};
 use rainbough::world::World;
 
 fn world(name: &str, integrator: Option<Integrator>) -> World {

@@ -17,8 +17,8 @@ use crate::scene::{BranchSource, ResolvedModel, Scene, SceneError};
 use crate::skeleton::procedural::tube_mesh;
 use crate::skeleton::skin::{Skin, ring_motions};
 use crate::skeleton::{Skeleton, SkeletonError, extract};
-use crate::water::leaf::{LeafMotion, LeafWater, Released};
 use crate::water::maps::LeafMaps;
+use crate::water::{LeafMotion, LeafWater, Released};
 use crate::water::{WATER_DENSITY, WaterEvents, WaterLedger};
 use glam::DVec2;
 
@@ -462,7 +462,7 @@ impl World {
     ///    a drop on a leaf lands on its grid at the hit point (merging with
     ///    a drop it touches), one on wood splashes off; drops below the
     ///    scene have fallen; scripted pokes are applied;
-    /// 4. leaf water ([`crate::water::leaf`]): drops rest, run, leave wet
+    /// 4. leaf water ([`crate::water`]): drops rest, run, leave wet
     ///    traces, merge, hang at the edge and drip or are shed, in the
     ///    leaf's moving frame; drops that leave fall as rain again;
     /// 5. forces on rods: gravity (inside the integrator), and what the

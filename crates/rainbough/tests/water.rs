@@ -10,7 +10,7 @@ use rainbough::scene::builtin::builtin;
 use rainbough::scene::{RetentionModel, Scene};
 use rainbough::water::WATER_DENSITY;
 use rainbough::water::drop::furmidge_retention;
-use rainbough::water::leaf::{DropState, LeafDrop, LeafMotion, LeafWater, Release, WaterParams};
+use rainbough::water::{DropState, LeafDrop, LeafMotion, LeafWater, Release, WaterParams};
 use rainbough::world::World;
 
 const G: f64 = 9.81;
@@ -117,7 +117,7 @@ fn run(
     gravity: DVec3,
     seconds: f64,
     mut each: impl FnMut(&LeafWater),
-) -> Vec<rainbough::water::leaf::Released> {
+) -> Vec<rainbough::water::Released> {
     let dt = 1e-3;
     let mut out = Vec::new();
     let mut t = 0.0;

@@ -19,7 +19,7 @@ use image::{Rgba, RgbaImage};
 
 use crate::export::{ExportError, write_atomic};
 use crate::water::drop::sphere_radius;
-use crate::water::leaf::{DropState, surface};
+use crate::water::{DropState, surface};
 use crate::world::World;
 
 /// How hard POV-Ray works.

@@ -18,7 +18,7 @@ use crate::rain::{DragModel, RainParams, Schedule};
 use crate::rod::{DampingModel, Integrator, RodMaterial};
 use crate::skeleton::SkeletonParams;
 use crate::skeleton::procedural::{PetiolePlacement, ProceduralBranch};
-use crate::water::leaf::WaterParams;
+use crate::water::WaterParams;
 
 // The model enums live with the subsystem that uses them.
 pub use crate::collide::impact::ImpactModel;

@@ -1,7 +1,12 @@
-//! The shape of a drop on a leaf (SPEC.md section 6, drop shape): a
-//! spherical cap of given volume and contact angle.
+//! A drop on a leaf: its state and, for its shape (SPEC.md section 6, drop
+//! shape), a spherical cap of given volume and contact angle.
 
 use std::f64::consts::PI;
+
+use glam::DVec2;
+use serde::{Deserialize, Serialize};
+
+use super::WATER_DENSITY;
 
 /// `2 - 3 cos theta + cos^3 theta`: the cap's volume is `pi r^3 / 3` times
 /// this.
@@ -50,6 +55,41 @@ pub fn furmidge_retention(
 ) -> f64 {
     let w = 2.0 * footprint_radius(volume, theta);
     PI / 2.0 * surface_tension * w * (receding.cos() - advancing.cos())
+}
+
+/// What a drop on a leaf is doing.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DropState {
+    /// Held by retention.
+    Resting,
+    /// Running over the leaf.
+    Moving,
+    /// Hanging at the leaf's edge (alpha = 1).
+    Hanging,
+}
+
+/// A drop on a leaf.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LeafDrop {
+    /// Position in the leaf plane (x along the vein, y across), m.
+    pub position: DVec2,
+    /// Velocity in the leaf plane, m/s.
+    pub velocity: DVec2,
+    /// Volume, m^3.
+    pub volume: f64,
+    /// State.
+    pub state: DropState,
+    /// Path run since it last rested, m (sets the tail's length).
+    pub travelled: f64,
+}
+
+impl LeafDrop {
+    /// Mass, kg.
+    #[must_use]
+    pub fn mass(&self) -> f64 {
+        WATER_DENSITY * self.volume
+    }
 }
 
 #[cfg(test)]

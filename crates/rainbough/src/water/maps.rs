@@ -19,7 +19,9 @@ use std::collections::{BTreeMap, BTreeSet};
 
 use glam::{DVec2, DVec3};
 
-use super::leaf::{LeafWater, TILE, WaterParams, cap_cells, stamp_cap};
+use super::caps::{cap_cells, stamp_cap};
+use super::wet::TILE;
+use super::{LeafWater, WaterParams};
 use crate::leaf::LeafTemplate;
 
 /// The stored wetness factors are rebased when `zeta^(now - t_ref)` would

@@ -1,0 +1,133 @@
+//! Drops arriving on a leaf and merging: touching footprints become one
+//! drop, with mass and momentum conserved.
+
+use glam::DVec2;
+
+use super::drop::footprint_radius;
+use super::{DropState, LeafDrop, LeafWater, WaterParams};
+use crate::leaf::LeafTemplate;
+
+impl LeafWater {
+    /// A drop of `volume` m^3 lands at plane point `q` at time `now`.
+    /// Returns the number of merges it caused.
+    pub fn land(
+        &mut self,
+        template: &LeafTemplate,
+        params: &WaterParams,
+        q: DVec2,
+        volume: f64,
+        now: f64,
+    ) -> u64 {
+        let theta = params.theta();
+        let a = footprint_radius(volume, theta);
+        let state = if Self::at_edge(template, q, a) {
+            DropState::Hanging
+        } else {
+            DropState::Resting
+        };
+        let drop = LeafDrop {
+            position: q,
+            velocity: DVec2::ZERO,
+            volume,
+            state,
+            travelled: 0.0,
+        };
+        self.stamp(template, params, &drop, now);
+        self.drops.push(drop);
+        // Only the new drop can touch another: merge it, and what it
+        // becomes, until it touches none.
+        let mut at = self.drops.len() - 1;
+        let mut merges = 0;
+        while let Some((i, j)) = self.touching_pair(params, Some(at)) {
+            self.merge(i, j);
+            at = i;
+            merges += 1;
+        }
+        merges
+    }
+
+    /// Merges touching drops (footprints that meet: the attraction
+    /// `H(d) = -log(d / (R1 + R2))` is positive for every `d < R1 + R2`
+    /// and surface tension pulls them together within a step). Mass and
+    /// momentum are conserved; the centre goes to the centre of mass, or
+    /// stays pinned at the edge if one of them hangs. Returns the number
+    /// of merges.
+    pub fn merge_all(&mut self, params: &WaterParams) -> u64 {
+        let mut merges = 0;
+        while let Some((i, j)) = self.touching_pair(params, None) {
+            self.merge(i, j);
+            merges += 1;
+        }
+        merges
+    }
+
+    /// The first pair of touching drops (by a sweep along x), or with
+    /// `only` the first drop touching that one.
+    fn touching_pair(&self, params: &WaterParams, only: Option<usize>) -> Option<(usize, usize)> {
+        let theta = params.theta();
+        let radius: Vec<f64> = self
+            .drops
+            .iter()
+            .map(|d| footprint_radius(d.volume, theta))
+            .collect();
+        let touch = |i: usize, j: usize| {
+            self.drops[i].position.distance(self.drops[j].position) <= radius[i] + radius[j]
+        };
+        if let Some(i) = only {
+            return (0..self.drops.len())
+                .find(|&j| j != i && touch(i, j))
+                .map(|j| (i.min(j), i.max(j)));
+        }
+        let largest = radius.iter().fold(0.0f64, |m, r| m.max(*r));
+        let mut order: Vec<usize> = (0..self.drops.len()).collect();
+        order.sort_by(|&a, &b| {
+            self.drops[a]
+                .position
+                .x
+                .total_cmp(&self.drops[b].position.x)
+                .then(a.cmp(&b))
+        });
+        for (k, &i) in order.iter().enumerate() {
+            for &j in &order[k + 1..] {
+                if self.drops[j].position.x - self.drops[i].position.x > radius[i] + largest {
+                    break;
+                }
+                if touch(i, j) {
+                    return Some((i.min(j), i.max(j)));
+                }
+            }
+        }
+        None
+    }
+
+    /// Merges drop `j` into drop `i` (`i < j`).
+    fn merge(&mut self, i: usize, j: usize) {
+        let (a, b) = (self.drops[i], self.drops[j]);
+        let (ma, mb) = (a.mass(), b.mass());
+        let m = ma + mb;
+        let hanging = a.state == DropState::Hanging || b.state == DropState::Hanging;
+        let position = if a.state == DropState::Hanging {
+            a.position
+        } else if b.state == DropState::Hanging {
+            b.position
+        } else {
+            (a.position * ma + b.position * mb) / m
+        };
+        let velocity = (a.velocity * ma + b.velocity * mb) / m;
+        let state = if hanging {
+            DropState::Hanging
+        } else if velocity != DVec2::ZERO {
+            DropState::Moving
+        } else {
+            DropState::Resting
+        };
+        self.drops[i] = LeafDrop {
+            position,
+            velocity: if hanging { DVec2::ZERO } else { velocity },
+            volume: a.volume + b.volume,
+            state,
+            travelled: a.travelled.max(b.travelled),
+        };
+        self.drops.remove(j);
+    }
+}
