@@ -12,10 +12,11 @@
 
 pub mod bench;
 pub mod collide;
+pub mod error;
 pub mod export;
 pub mod leaf;
 pub mod mesh;
-pub mod plot;
+pub mod names;
 pub mod rain;
 pub mod render;
 pub mod rod;

@@ -100,6 +100,9 @@ pub struct FrameRate {
     pub stages_per_frame: StageTimings,
     /// Rod substeps per frame, mean.
     pub rod_substeps_per_frame: f64,
+    /// The rod step actually taken, s: the frame over its mean substeps
+    /// (explicit integrators substep below the scene's steps).
+    pub rod_dt: f64,
     /// Drops that hit something per frame, mean.
     pub impacts_per_frame: f64,
     /// Drops on the leaves at the end.
@@ -181,6 +184,7 @@ pub fn frame_rate(
             maps: per(t.maps),
         },
         rod_substeps_per_frame: per((world.rod_substeps - substeps0) as f64),
+        rod_dt: frame / per((world.rod_substeps - substeps0) as f64).max(1.0),
         impacts_per_frame: per((world.events.impacts - impacts0) as f64),
         drops_on_leaves: world.water.iter().map(|w| w.drops.len()).sum(),
     })
