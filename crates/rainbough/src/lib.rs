@@ -16,6 +16,7 @@ pub mod export;
 pub mod leaf;
 pub mod mesh;
 pub mod plot;
+pub mod probe;
 pub mod rain;
 pub mod render;
 pub mod rod;

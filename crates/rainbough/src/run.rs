@@ -7,6 +7,7 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
+use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
 use crate::export::{ExportError, world_obj, write_atomic};
@@ -139,6 +140,115 @@ pub struct RunTimings {
     pub preview_frames_per_second: Option<f64>,
 }
 
+/// The figures of a run as it goes: a [`FrameRecord`] after each frame,
+/// and the [`RunSummary`] of the frames so far. [`run`] keeps one, and so
+/// can a script that steps a world itself (the Python package does), so
+/// both give the same summary for the same scene and seed.
+#[derive(Clone, Debug)]
+pub struct RunRecorder {
+    /// Each leaf apex when the recorder was made (the rest pose, if made
+    /// before the first step), m.
+    rest_apices: Vec<DVec3>,
+    history: Vec<FrameRecord>,
+}
+
+impl RunRecorder {
+    /// Starts recording `world`; its leaf apices now are the rest positions
+    /// that tip displacements are measured from.
+    #[must_use]
+    pub fn new(world: &World) -> Self {
+        Self {
+            rest_apices: world.leaf_apices(),
+            history: Vec::with_capacity(world.frame_count() as usize),
+        }
+    }
+
+    /// Each leaf apex's distance from its rest position now, m.
+    #[must_use]
+    pub fn leaf_tip_displacement(&self, world: &World) -> Vec<f64> {
+        world
+            .leaf_apices()
+            .iter()
+            .zip(&self.rest_apices)
+            .map(|(a, b)| (*a - *b).length())
+            .collect()
+    }
+
+    /// Records the frame `world` has just stepped.
+    pub fn record(&mut self, world: &World) {
+        self.history.push(FrameRecord {
+            frame: world.frame,
+            time: world.time(),
+            kinetic_energy: world.kinetic_energy(),
+            max_speed: world.max_speed(),
+            leaf_tip_displacement: self.leaf_tip_displacement(world),
+            drops_in_air: world.rain.drops.len(),
+            drops_on_leaves: world.water.iter().map(|w| w.drops.len()).sum(),
+            ledger: world.ledger,
+        });
+    }
+
+    /// The frames recorded so far.
+    #[must_use]
+    pub fn history(&self) -> &[FrameRecord] {
+        &self.history
+    }
+
+    /// The summary of the frames recorded so far.
+    #[must_use]
+    pub fn summary(&self, world: &World) -> RunSummary {
+        self.clone().into_summary(world)
+    }
+
+    /// The summary of the frames recorded, taking the history.
+    #[must_use]
+    pub fn into_summary(self, world: &World) -> RunSummary {
+        let history = self.history;
+        let settled_at_s = {
+            let mut at = None;
+            for rec in history.iter().rev() {
+                if rec.max_speed < REST_SPEED {
+                    at = Some(rec.time);
+                } else {
+                    break;
+                }
+            }
+            at
+        };
+        RunSummary {
+            scene: world.scene.name.clone(),
+            model: world.model.clone(),
+            seed: world.scene.simulation.seed,
+            counts: world.counts(),
+            warnings: world.warnings.clone(),
+            ledger: world.ledger,
+            ledger_max_residual: history
+                .iter()
+                .map(|r| r.ledger.relative_residual().abs())
+                .fold(0.0, f64::max),
+            events: world.events,
+            largest_hanging_mass_kg: world.largest_hanging_mass,
+            leaf_water: world
+                .water
+                .iter()
+                .zip(&world.caught)
+                .map(|(w, c)| LeafWaterRecord {
+                    caught: *c,
+                    drops: w.drops.len(),
+                    on_leaf: w.volume_on_leaf(),
+                    hanging: w.volume_hanging(),
+                    wet_cells: w.traced_cells(),
+                })
+                .collect(),
+            frames: world.frame,
+            sim_time: world.time(),
+            rest_speed_m_s: REST_SPEED,
+            settled_at_s,
+            history,
+        }
+    }
+}
+
 /// Removes the per-frame files an earlier run left in `out_dir`
 /// (`frames/frame_NNNNN.obj` and `.png`, `pov/frame_NNNNN.pov` and the leaf
 /// textures in `pov/tex/`), so the folder shows only this run's frames.
@@ -207,8 +317,7 @@ pub fn run_with(
     mut progress: impl FnMut(u64, u64),
 ) -> Result<(RunSummary, RunTimings), RunError> {
     let total = world.frame_count();
-    let rest_apices = world.leaf_apices();
-    let mut history = Vec::with_capacity(total as usize);
+    let mut recorder = RunRecorder::new(world);
     let start = Instant::now();
     let mut sim_wall = 0.0;
     let frames_dir = options.out_dir.join("frames");
@@ -243,21 +352,7 @@ pub fn run_with(
         let t = Instant::now();
         world.step_frame()?;
         sim_wall += t.elapsed().as_secs_f64();
-        let apices = world.leaf_apices();
-        history.push(FrameRecord {
-            frame: world.frame,
-            time: world.time(),
-            kinetic_energy: world.kinetic_energy(),
-            max_speed: world.max_speed(),
-            leaf_tip_displacement: apices
-                .iter()
-                .zip(&rest_apices)
-                .map(|(a, b)| (*a - *b).length())
-                .collect(),
-            drops_in_air: world.rain.drops.len(),
-            drops_on_leaves: world.water.iter().map(|w| w.drops.len()).sum(),
-            ledger: world.ledger,
-        });
+        recorder.record(world);
         if options.pov {
             crate::render::pov::write_frame(world, &options.out_dir.join("pov"))?;
         }
@@ -271,48 +366,7 @@ pub fn run_with(
         }
         progress(world.frame, total);
     }
-    let settled_at_s = {
-        let mut at = None;
-        for rec in history.iter().rev() {
-            if rec.max_speed < REST_SPEED {
-                at = Some(rec.time);
-            } else {
-                break;
-            }
-        }
-        at
-    };
-    let summary = RunSummary {
-        scene: world.scene.name.clone(),
-        model: world.model.clone(),
-        seed: world.scene.simulation.seed,
-        counts: world.counts(),
-        warnings: world.warnings.clone(),
-        ledger: world.ledger,
-        ledger_max_residual: history
-            .iter()
-            .map(|r| r.ledger.relative_residual().abs())
-            .fold(0.0, f64::max),
-        events: world.events,
-        largest_hanging_mass_kg: world.largest_hanging_mass,
-        leaf_water: world
-            .water
-            .iter()
-            .zip(&world.caught)
-            .map(|(w, c)| LeafWaterRecord {
-                caught: *c,
-                drops: w.drops.len(),
-                on_leaf: w.volume_on_leaf(),
-                hanging: w.volume_hanging(),
-                wet_cells: w.traced_cells(),
-            })
-            .collect(),
-        frames: world.frame,
-        sim_time: world.time(),
-        rest_speed_m_s: REST_SPEED,
-        settled_at_s,
-        history,
-    };
+    let summary = recorder.into_summary(world);
     let timings = RunTimings {
         wall_s: start.elapsed().as_secs_f64(),
         stages: world.timings,

@@ -545,16 +545,15 @@ impl World {
             }
         }
         self.rain.drops.retain(|i| !gone[i]);
+        let mut pokes_due = Vec::new();
         for (i, poke) in self.scene.simulation.pokes.iter().enumerate() {
             if !self.pokes_done[i] && poke.time <= now + 0.5 * dt {
-                let leaf = &self.leaves[poke.leaf];
-                let nodes = leaf.nodes;
-                let j = DVec3::from_array(poke.impulse);
-                // The leaf's three nodes carry its mass as 1/2, 1/4, 1/4.
-                self.rods
-                    .apply_impulse(&[(nodes[0], 0.5), (nodes[1], 0.25), (nodes[2], 0.25)], j)?;
+                pokes_due.push((poke.leaf, DVec3::from_array(poke.impulse)));
                 self.pokes_done[i] = true;
             }
+        }
+        for (leaf, impulse) in pokes_due {
+            self.poke(leaf, impulse)?;
         }
         let t3 = Instant::now();
         // 4. Leaf water.
