@@ -17,6 +17,7 @@ pub mod export;
 pub mod leaf;
 pub mod mesh;
 pub mod names;
+pub mod probe;
 pub mod rain;
 pub mod render;
 pub mod rod;
