@@ -396,8 +396,9 @@ fn a_poked_leaf_springs_back_and_rings_down() {
         peak = peak.max(world.leaf_apices()[0].distance(rest));
     }
     let end = world.leaf_apices()[0].distance(rest);
-    // 2e-4 N s on a 1.7 g leaf ringing near 5 Hz: about V / omega = 3.7
-    // mm for the whole mass, less for the effective mass at the apex.
+    // "Moves it": a millimetre. The sag-free leaf holds its modelled pose
+    // on a prestressed petiole; the poke moved its apex 1.8 mm there
+    // (2.0 mm and more from the sagged pose this test once started from).
     assert!(peak > 1e-3, "the poke moved the apex only {peak} m");
     assert!(
         end < 1e-3 * peak.max(1e-3) + 1e-6,
