@@ -13,9 +13,10 @@ def test_a_poke_moves_the_leaf_and_a_bad_leaf_is_an_index_error():
     poked = rainbough.World(scene)
     poked.poke(0, [0.0, 0.0, 1e-4])
     assert not np.array_equal(poked.node_velocities(), still.node_velocities())
-    still.step(3)
-    poked.step(3)
-    # Pushed up, the leaf's apex is higher than the unpushed one's.
+    still.step(1)
+    poked.step(1)
+    # Pushed up, the leaf's apex is higher than the unpushed one's a frame
+    # later (33 ms: under a quarter of the period of a leaf below 7 Hz).
     assert poked.leaf_apices()[0, 2] > still.leaf_apices()[0, 2]
     with pytest.raises(IndexError, match="1 leaves"):
         poked.poke(1, [0.0, 0.0, 1.0])

@@ -325,11 +325,15 @@ impl Scene {
     /// memory_estimate_bytes). Raises `ValueError` for a bad scene.
     fn validate<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let (scene, origin) = (&self.inner, &self.origin);
-        let counts = py
-            .detach(|| RWorld::build(scene, origin).map(|w| w.counts()))
+        let (counts, sag_free) = py
+            .detach(|| RWorld::build(scene, origin).map(|w| (w.counts(), w.sag_free)))
             .map_err(world_error)?;
         let mut v = serde_json::to_value(&counts).expect("counts serialise");
         v["scene"] = Value::String(self.inner.name.clone());
+        // The keys of `validate --json`: the start and its prestress.
+        v["start"] = Value::String(self.inner.simulation.start.name().to_string());
+        v["max_prestrain"] = serde_json::json!(sag_free.map(|r| r.max_prestrain));
+        v["removed_sag_m"] = serde_json::json!(sag_free.map(|r| r.removed_sag));
         to_py(py, &v)
     }
 
