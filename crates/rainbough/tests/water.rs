@@ -519,3 +519,97 @@ fn maps_kept_up_to_date_match_maps_built_from_scratch() {
     eprintln!("{cells} cells compared, {wet_cells} wet; worst wetness error {worst_wet:.2e}");
     assert!(wet_cells > 100, "the rain wetted only {wet_cells} cells");
 }
+
+/// Two 10 mm^3 drops side by side on a level leaf, centres `gap` times the
+/// sum of their spheres' radii apart; stepped for one second under
+/// `retention`. Returns the drops left and the merges.
+fn neighbours(params: &WaterParams, retention: RetentionModel, gap: f64) -> (Vec<LeafDrop>, u64) {
+    let template = leaf(0.0, 0.0);
+    let volume = 1e-8;
+    let r = rainbough::water::drop::sphere_radius(volume, params.theta());
+    let x = 0.5 * template.params.length;
+    let mut w = LeafWater::default();
+    w.drops = vec![
+        drop_at(x - gap * r, 0.0, volume),
+        drop_at(x + gap * r, 0.0, volume),
+    ];
+    let (mut out, mut merges) = (Vec::new(), 0);
+    let dt = 1e-3;
+    for k in 0..1000 {
+        let c = w.step(
+            &template,
+            params,
+            retention,
+            tilted(0.0),
+            &LeafMotion::default(),
+            dt,
+            k as f64 * dt,
+            &mut out,
+        );
+        merges += c.merges;
+    }
+    (w.drops.clone(), merges)
+}
+
+#[test]
+fn neighbouring_drops_attract_within_the_reach_of_their_spheres() {
+    // SPEC.md "Merging": H(d) = -ln(d / (R1 + R2)) for d <= R1 + R2. On a
+    // level leaf of small hysteresis (61/59 degrees: Furmidge's force on a
+    // 10 mm^3 drop is 1.5e-5 N) the pull, 9.7e-4 N times H, wins from
+    // afar: drops at 0.95 (R1 + R2) run together and merge, keeping their
+    // volume. Beyond R1 + R2 nothing pulls and they stay where they are.
+    // Under the paper's constant H the same holds with H = 1e-5 N.
+    let slippery = WaterParams {
+        advancing_angle_deg: 61.0,
+        receding_angle_deg: 59.0,
+        hydrophilic_force: 1e-5,
+        ..WaterParams::default()
+    };
+    for retention in [RetentionModel::Furmidge, RetentionModel::Constant] {
+        let (inside, merges) = neighbours(&slippery, retention, 0.95);
+        eprintln!(
+            "{retention:?}, 0.95 (R1 + R2): {merges} merge(s), {} drop(s)",
+            inside.len()
+        );
+        assert_eq!((merges, inside.len()), (1, 1), "{retention:?}");
+        assert!((inside[0].volume / 2e-8 - 1.0).abs() < 1e-12);
+        let (outside, merges) = neighbours(&slippery, retention, 1.05);
+        assert_eq!((merges, outside.len()), (0, 2), "{retention:?}");
+        assert!(
+            outside
+                .iter()
+                .all(|d| d.state == DropState::Resting && d.velocity == DVec2::ZERO),
+            "{retention:?}: {outside:?}"
+        );
+    }
+    // On the default 70/50 degree leaf the pull at 0.9 (R1 + R2), 0.66
+    // gamma a, loses to Furmidge's 0.94 gamma a: the drops wait, as
+    // drops on real leaves do until they touch.
+    let (sticky, merges) = neighbours(&WaterParams::default(), RetentionModel::Furmidge, 0.9);
+    assert_eq!((merges, sticky.len()), (0, 2));
+    // Off, nothing pulls even on the slippery leaf.
+    let off = WaterParams {
+        attraction: 0.0,
+        ..slippery
+    };
+    let (apart, merges) = neighbours(&off, RetentionModel::Furmidge, 0.95);
+    assert_eq!((merges, apart.len()), (0, 2));
+}
+
+#[test]
+fn the_attraction_is_equal_and_opposite() {
+    // Newton's third law for the pair forces: the pulls on any set of
+    // drops sum to zero, so the attraction moves no centre of mass.
+    let mut w = LeafWater::default();
+    w.drops = vec![
+        drop_at(0.030, 0.000, 1e-8),
+        drop_at(0.034, 0.001, 5e-9),
+        drop_at(0.0325, -0.003, 2e-8),
+    ];
+    let pull = w.attraction(&WaterParams::default());
+    let sum: DVec2 = pull.iter().copied().sum();
+    let scale: f64 = pull.iter().map(|p| p.length()).sum();
+    eprintln!("pulls {pull:?}, sum {sum:?}");
+    assert!(scale > 0.0, "the drops are within reach");
+    assert!(sum.length() < 1e-12 * scale);
+}

@@ -79,6 +79,9 @@ impl LeafWater {
     ) -> StepCounts {
         let mut counts = StepCounts::default();
         let theta = params.theta();
+        // Neighbours' attraction, taken at the start of the step; it stays
+        // aligned with the drops as they leave.
+        let mut pull = self.attraction(params);
         let mut k = 0;
         while k < self.drops.len() {
             let mut d = self.drops[k];
@@ -95,6 +98,7 @@ impl LeafWater {
                     });
                     counts.drips += 1;
                     self.drops.remove(k);
+                    pull.remove(k);
                     continue;
                 }
                 k += 1;
@@ -109,9 +113,14 @@ impl LeafWater {
                 });
                 counts.shed += 1;
                 self.drops.remove(k);
+                pull.remove(k);
                 continue;
             }
-            let g1 = weight - normal * gn;
+            // The in-plane driving force: the weight's tangent part and the
+            // neighbours' pull, carried onto the surface.
+            let attract = px * pull[k].x + py * pull[k].y;
+            let attract = attract.normalize_or_zero() * pull[k].length();
+            let g1 = weight - normal * gn + attract;
             let pressing = (-gn).max(0.0);
             let hold = Self::resistance(params, retention, d.volume, pressing);
             if d.state == DropState::Resting {

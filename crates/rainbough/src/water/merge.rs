@@ -1,9 +1,10 @@
-//! Drops arriving on a leaf and merging: touching footprints become one
-//! drop, with mass and momentum conserved.
+//! Drops arriving on a leaf, attracting and merging: neighbours within the
+//! reach of their spheres pull on each other (the paper's `H(d)`), and
+//! touching footprints become one drop, with mass and momentum conserved.
 
 use glam::DVec2;
 
-use super::drop::footprint_radius;
+use super::drop::{footprint_radius, sphere_radius};
 use super::{DropState, LeafDrop, LeafWater, WaterParams};
 use crate::leaf::LeafTemplate;
 
@@ -44,6 +45,67 @@ impl LeafWater {
             merges += 1;
         }
         merges
+    }
+
+    /// The paper's attraction on each drop from its neighbours (SPEC.md,
+    /// "Merging"), N, as a vector in the plane coordinates: for a pair at
+    /// centre distance `d <= R1 + R2`, `R` the radii of the drops' spheres,
+    /// `H(d) = -ln(d / (R1 + R2))` times `attraction * 2 pi a gamma`, `a`
+    /// the smaller footprint radius (the contact-line force of Tate's law),
+    /// along the line between the centres. Equal and opposite on the two,
+    /// so it moves their centre of mass only through the resistances.
+    ///
+    /// The reach is the spheres', not the footprints': footprints that
+    /// meet merge at once, so a reach of `a1 + a2` would leave the
+    /// attraction nothing to do. With the default scale it beats the
+    /// resistance of a 70/50 degree leaf only at contact (a drop's
+    /// Furmidge force is `0.94 gamma a` there against `6.3 gamma a H`); on
+    /// a leaf of small hysteresis, neighbours run together from afar.
+    #[must_use]
+    pub fn attraction(&self, params: &WaterParams) -> Vec<DVec2> {
+        let n = self.drops.len();
+        let mut pull = vec![DVec2::ZERO; n];
+        if params.attraction == 0.0 || n < 2 {
+            return pull;
+        }
+        let theta = params.theta();
+        let sphere: Vec<f64> = self
+            .drops
+            .iter()
+            .map(|d| sphere_radius(d.volume, theta))
+            .collect();
+        let reach = sphere.iter().copied().fold(0.0, f64::max) * 2.0;
+        let mut order: Vec<usize> = (0..n).collect();
+        order.sort_by(|&i, &j| {
+            self.drops[i]
+                .position
+                .x
+                .total_cmp(&self.drops[j].position.x)
+        });
+        for (k, &i) in order.iter().enumerate() {
+            for &j in &order[k + 1..] {
+                let (pi, pj) = (self.drops[i].position, self.drops[j].position);
+                if pj.x - pi.x > reach {
+                    break;
+                }
+                let range = sphere[i] + sphere[j];
+                let d = pi.distance(pj);
+                if d >= range || d == 0.0 {
+                    continue;
+                }
+                let a = sphere[i].min(sphere[j]) * theta.sin();
+                let force = params.attraction
+                    * 2.0
+                    * std::f64::consts::PI
+                    * a
+                    * params.surface_tension
+                    * -(d / range).ln();
+                let u = (pj - pi) / d;
+                pull[i] += u * force;
+                pull[j] -= u * force;
+            }
+        }
+        pull
     }
 
     /// Merges touching drops (footprints that meet: the attraction

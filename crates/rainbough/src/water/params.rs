@@ -45,6 +45,12 @@ pub struct WaterParams {
     /// `model.retention = "constant"` (default: 1e-4, about Furmidge's force
     /// on a 4 mm^3 raindrop).
     pub hydrophilic_force: f64,
+    /// Strength of the paper's attraction between neighbouring drops,
+    /// `H(d) = -ln(d / (R1 + R2))` for centre distances `d <= R1 + R2` (`R`
+    /// the radii of the drops' spheres), as a multiple of the smaller
+    /// drop's contact-line force `2 pi a gamma`; 0 turns it off. Drops run
+    /// together when it beats their resistance to running (default: 1).
+    pub attraction: f64,
     /// Viscous drag of a running drop per footprint radius and speed,
     /// N s / m^2 (default: 0.2, about 60 pi times water's viscosity: the
     /// dissipation at the moving contact line dominates).
@@ -88,6 +94,7 @@ impl Default for WaterParams {
             surface_tension: 0.072,
             friction: 0.05,
             hydrophilic_force: 1e-4,
+            attraction: 1.0,
             viscous_drag: 0.2,
             height_scale: 0.5,
             slope_height: false,
@@ -149,6 +156,7 @@ impl WaterParams {
         for (field, v) in [
             ("friction", self.friction),
             ("hydrophilic_force", self.hydrophilic_force),
+            ("attraction", self.attraction),
             ("viscous_drag", self.viscous_drag),
         ] {
             if !(v.is_finite() && v >= 0.0) {
