@@ -132,6 +132,24 @@ pub fn advance_velocity(
     w + (u + g * dt) / (1.0 + k * u.length() * dt)
 }
 
+/// Advances a drop's velocity `v` by `dt` under drag model "none" (the
+/// paper's): gravity `g` alone along the vertical, while across it the drop
+/// goes with the wind `w`, so that its fall direction follows the wind
+/// (and its gusts) and turns toward the vertical as the drop gathers
+/// speed. That is the paper's reading of wind changing the fall direction
+/// without a drag law; drops released from leaves get the same.
+#[must_use]
+pub fn advance_without_drag(
+    v: glam::DVec3,
+    w: glam::DVec3,
+    g: glam::DVec3,
+    dt: f64,
+) -> glam::DVec3 {
+    let down = g.normalize_or_zero();
+    let along = v.dot(down) * down + g * dt;
+    along + (w - w.dot(down) * down)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -146,6 +164,45 @@ mod tests {
         }
         eprintln!("largest deviation from Gunn-Kinzer: {:.2} %", worst * 100.0);
         assert!(worst < 0.02, "{worst}");
+    }
+
+    #[test]
+    fn without_drag_a_drop_falls_freely_and_goes_with_the_wind() {
+        // From rest in a 3 m/s wind: after 1 s at 1/30 s steps it falls at
+        // g t = 9.81 m/s (free fall, exact in the velocity) and moves
+        // across at the wind's speed from the first step.
+        let g = glam::DVec3::new(0.0, 0.0, -9.81);
+        let w = glam::DVec3::new(3.0, -1.0, 0.0);
+        let mut v = glam::DVec3::ZERO;
+        for _ in 0..30 {
+            v = advance_without_drag(v, w, g, 1.0 / 30.0);
+            assert_eq!((v.x, v.y), (3.0, -1.0));
+        }
+        assert!((v.z + 9.81).abs() < 1e-12, "{v}");
+    }
+
+    #[test]
+    fn with_drag_a_falling_drop_takes_up_the_wind() {
+        // A 2 mm drop at its terminal fall meets a 3 m/s wind: its sideways
+        // speed relative to the air decays as exp(-t / tau), tau = 1 / (k
+        // v_t) = v_t / g = 0.66 s (the drag law linearised about the
+        // fall), so after 3 s it lags the wind by e^-4.5 = 1.1 % (1.2 %
+        // after the implicit update's 90 steps, 1 / (1 + dt / tau)^90).
+        let g = glam::DVec3::new(0.0, 0.0, -9.81);
+        let w = glam::DVec3::new(3.0, 0.0, 0.0);
+        let k = drag_coefficient(2e-3);
+        let mut v = glam::DVec3::new(0.0, 0.0, -terminal_velocity(2e-3));
+        for _ in 0..90 {
+            v = advance_velocity(v, w, g, k, 1.0 / 30.0);
+        }
+        eprintln!("after 3 s: {v}");
+        let lag = 1.0 - v.x / 3.0;
+        let expected = (1.0f64 + 1.0 / 30.0 / (terminal_velocity(2e-3) / 9.81)).powi(-90);
+        assert!(
+            (lag - expected).abs() < 0.1 * expected,
+            "{lag} vs {expected}"
+        );
+        assert!((-v.z / terminal_velocity(2e-3) - 1.0).abs() < 0.02, "{v}");
     }
 
     #[test]

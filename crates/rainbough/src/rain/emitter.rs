@@ -170,7 +170,7 @@ impl Rain {
             let v = if d.drag[i] > 0.0 {
                 drag::advance_velocity(d.velocity[i], wind, g, d.drag[i], dt)
             } else {
-                d.velocity[i] + g * dt
+                drag::advance_without_drag(d.velocity[i], wind, g, dt)
             };
             d.velocity[i] = v;
             d.position[i] += v * dt;
