@@ -155,3 +155,41 @@ fn a_child_rest_pose_rides_on_its_parent_ring() {
         "the child bent by {relative:e} m relative to its ring (parent moved {moved} m)"
     );
 }
+
+/// A cantilever benchmark's measured value with back springs of `ratio`.
+fn measured(mode: CantileverMode, ratio: f64) -> f64 {
+    let mut cfg = CantileverConfig::new(mode, 50, Integrator::BackwardEuler);
+    cfg.back_spring_ratio = ratio;
+    rainbough::bench::rod::run_cantilever(&cfg).unwrap().value
+}
+
+#[test]
+fn back_springs_scale_statics_and_the_first_frequency_by_known_factors() {
+    // The factor docs/rod-model.md gives for each ratio. Back springs of
+    // frequency omega_b = ratio * omega_ref (omega_ref the first bending
+    // frequency, within 0.02 % for a bare rod) form a Winkler foundation
+    // of mu omega_b^2 per length. In Rayleigh's estimate with the first
+    // mode, the mode's stiffness grows by 1 + ratio^2: a static load's
+    // deflection shrinks by 1 / (1 + ratio^2) (exact for a load of the
+    // mode's own shape, within 1 % for a tip force and 4 % for the weight
+    // at ratio <= 1, since the foundation stiffens the higher modes less),
+    // and f1 grows by sqrt(1 + ratio^2).
+    let tip0 = measured(CantileverMode::TipLoad, 0.0);
+    let sag0 = measured(CantileverMode::Sag, 0.0);
+    let f0 = measured(CantileverMode::Freq, 0.0);
+    for ratio in [0.25, 0.5, 1.0] {
+        let factor = 1.0 / (1.0 + ratio * ratio);
+        let tip = measured(CantileverMode::TipLoad, ratio) / tip0 / factor - 1.0;
+        let sag = measured(CantileverMode::Sag, ratio) / sag0 / factor - 1.0;
+        let f = measured(CantileverMode::Freq, ratio) / f0 * factor.sqrt() - 1.0;
+        eprintln!(
+            "ratio {ratio}: tip load {:+.2} %, sag {:+.2} %, f1 {:+.2} % from the factors",
+            tip * 100.0,
+            sag * 100.0,
+            f * 100.0
+        );
+        assert!(tip.abs() < 0.01, "{ratio}: {tip}");
+        assert!(sag.abs() < 0.04, "{ratio}: {sag}");
+        assert!(f.abs() < 0.015, "{ratio}: {f}");
+    }
+}
