@@ -1,0 +1,162 @@
+//! A raindrop hitting a leaf, against the theory of the leaf-raindrop
+//! experiments.
+//!
+//! Gart et al. 2015 ("Droplet impacting a cantilever: a leaf-raindrop
+//! system", Phys. Rev. Applied 3, 044019) model the leaf as a one-degree
+//! oscillator: the drop's momentum sets the leaf moving at `V = m v / (m +
+//! M_eff)`, `M_eff` the leaf's effective mass at the impact point, and the
+//! leaf rings at its own frequency `omega` with amplitude `V / omega`. Here
+//! `M_eff = k / omega^2` with `k` the static stiffness at the point (a
+//! separate static solve) and `omega` the measured ringing, so the check is
+//! that the impact hands over the momentum and that the first mode carries
+//! the response: the first peak within 10 % of `V / omega`.
+//!
+//! Bhosale et al. 2020 ("Bending, twisting and flapping leaf upon raindrop
+//! impact", Bioinspir. Biomim. 15, 036007): an impact off the midrib
+//! twists the leaf about its petiole, more the farther from the midrib.
+
+use glam::{DMat3, DVec3};
+use rainbough::collide::impact::RigidPatch;
+use rainbough::leaf::blade_point;
+use rainbough::rod::{Integrator, NodeId};
+use rainbough::scene::builtin::builtin;
+use rainbough::water::WATER_DENSITY;
+use rainbough::world::World;
+
+/// A 2 mm raindrop at its terminal velocity, 6.5 m/s.
+const DIAMETER: f64 = 2e-3;
+const SPEED: f64 = 6.5;
+
+fn world() -> World {
+    let mut scene = builtin("single-leaf").unwrap();
+    scene.rain.enabled = false;
+    World::build(&scene, "single-leaf").unwrap()
+}
+
+fn patch_nodes(world: &World) -> Vec<NodeId> {
+    let leaf = &world.leaves[0];
+    let mut nodes = leaf.nodes.to_vec();
+    nodes.extend_from_slice(&world.rods.ring_nodes(leaf.ring).unwrap());
+    nodes
+}
+
+/// The blade point at `s` of the vein and `y` across (m), in world space.
+fn impact_point(world: &World, s: f64, y: f64) -> DVec3 {
+    let leaf = &world.leaves[0];
+    let p = &world.templates[0].params;
+    leaf.rest_frame
+        .transform_point(blade_point(p, s * p.length, y))
+}
+
+/// Where the leaf carries a rest point now.
+fn carried(world: &World, rest_point: DVec3) -> DVec3 {
+    let leaf = &world.leaves[0];
+    let now = leaf.frame(&world.rods);
+    now.transform_point(leaf.rest_frame.inverse_transform_point(rest_point))
+}
+
+#[test]
+fn a_central_impact_rings_the_leaf_with_the_momentum_it_hands_over() {
+    let s = 0.7;
+    // Static stiffness at the point: 0.1 mN down, settled by backward
+    // Euler at 5 ms steps (its damping settles it; the rest is the same).
+    let mut w = world();
+    let mut params = w.rods.params().clone();
+    params.integrator = Integrator::BackwardEuler;
+    w.rods.set_params(params).unwrap();
+    let p = impact_point(&w, s, 0.0);
+    let f = 1e-4;
+    for _ in 0..2000 {
+        let patch = RigidPatch::new(&w.rods, &patch_nodes(&w)).unwrap().unwrap();
+        for (n, share) in patch.shares(carried(&w, p), DVec3::new(0.0, 0.0, -f)) {
+            w.rods.apply_force(&[(n, 1.0)], share).unwrap();
+        }
+        w.rods.step(5e-3).unwrap();
+    }
+    let deflection = p.z - carried(&w, p).z;
+    let k = f / deflection;
+
+    // The impact, then the free ringing at 0.2 ms steps.
+    let mut w = world();
+    let m = WATER_DENSITY * std::f64::consts::PI / 6.0 * DIAMETER.powi(3);
+    let patch = RigidPatch::new(&w.rods, &patch_nodes(&w)).unwrap().unwrap();
+    patch
+        .apply_impulse(&mut w.rods, p, DVec3::new(0.0, 0.0, -m * SPEED))
+        .unwrap();
+    let dt = 2e-4;
+    let (mut t, mut prev, mut peak) = (0.0, 0.0f64, 0.0f64);
+    let mut crossings = Vec::new();
+    while t < 1.5 {
+        w.rods.step(dt).unwrap();
+        t += dt;
+        let z = carried(&w, p).z - p.z;
+        if crossings.is_empty() {
+            peak = peak.max(-z);
+        }
+        if prev < 0.0 && z >= 0.0 {
+            crossings.push(t - dt * z / (z - prev));
+        }
+        prev = z;
+    }
+    let period = (crossings[crossings.len() - 1] - crossings[0]) / (crossings.len() - 1) as f64;
+    let omega = 2.0 * std::f64::consts::PI / period;
+    let m_eff = k / (omega * omega);
+    let v = m * SPEED / (m + m_eff);
+    let expected = v / omega;
+    eprintln!(
+        "k = {k:.4} N/m, f = {:.2} Hz, M_eff = {:.3} g, V = {:.2} mm/s: amplitude {:.4} mm, V / omega {:.4} mm",
+        omega / (2.0 * std::f64::consts::PI),
+        m_eff * 1e3,
+        v * 1e3,
+        peak * 1e3,
+        expected * 1e3
+    );
+    assert!((peak / expected - 1.0).abs() < 0.1, "{peak} vs {expected}");
+}
+
+/// Kinetic energy of the leaf plate in twist about its vein and in the
+/// rest of its motion, just after an impact `y` across the midrib.
+fn twist_and_bend(y: f64) -> (f64, f64) {
+    let mut w = world();
+    let p = impact_point(&w, 0.7, y);
+    let m = WATER_DENSITY * std::f64::consts::PI / 6.0 * DIAMETER.powi(3);
+    let nodes = patch_nodes(&w);
+    let patch = RigidPatch::new(&w.rods, &nodes).unwrap().unwrap();
+    patch
+        .apply_impulse(&mut w.rods, p, DVec3::new(0.0, 0.0, -m * SPEED))
+        .unwrap();
+    // The plate's rigid motion right after: linear and angular velocity.
+    let (c, v, omega) = patch.rigid_motion(&w.rods);
+    let vein = w.leaves[0].rest_frame.rotation * DVec3::X;
+    let mut inertia = DMat3::ZERO;
+    let mut mass = 0.0;
+    for n in &nodes {
+        let i = n.0 as usize;
+        let (mi, r) = (w.rods.masses()[i], w.rods.positions()[i] - c);
+        mass += mi;
+        inertia += mi
+            * (DMat3::from_diagonal(DVec3::splat(r.length_squared()))
+                - DMat3::from_cols(r * r.x, r * r.y, r * r.z));
+    }
+    let twist_rate = omega.dot(vein);
+    let twist = 0.5 * twist_rate * twist_rate * vein.dot(inertia * vein);
+    let total = 0.5 * mass * v.length_squared() + 0.5 * omega.dot(inertia * omega);
+    (twist, total - twist)
+}
+
+#[test]
+fn an_off_axis_impact_twists_the_leaf_more_the_farther_from_the_midrib() {
+    let half_width = 0.5 * world().templates[0].params.width;
+    let mut last = -1.0;
+    for share in [0.0, 0.2, 0.4, 0.6] {
+        let (twist, bend) = twist_and_bend(share * half_width);
+        let ratio = twist / bend;
+        eprintln!("impact at {share} of the half width: twist / bending energy {ratio:.4}");
+        if share == 0.0 {
+            assert!(ratio < 1e-9, "a central impact does not twist: {ratio}");
+        } else {
+            assert!(ratio > last, "{share}: {ratio} after {last}");
+        }
+        last = ratio;
+    }
+}
