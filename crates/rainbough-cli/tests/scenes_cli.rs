@@ -334,3 +334,68 @@ fn an_explicit_integrator_with_dashpots_is_refused_at_once() {
     );
     assert!(o.status.success(), "{}", stderr(&o));
 }
+
+/// An OBJ tube (closed sides, open ends) along y from `base` up `height`,
+/// tilted by `lean` toward +x, with its vertices numbered from `first`.
+fn tube_obj(base: [f64; 3], height: f64, lean: f64, radius: f64, first: usize) -> String {
+    let (sides, loops) = (10, 8);
+    let mut s = String::new();
+    for i in 0..loops {
+        let t = i as f64 / (loops - 1) as f64;
+        for j in 0..sides {
+            let a = std::f64::consts::TAU * j as f64 / sides as f64;
+            s += &format!(
+                "v {} {} {}\n",
+                base[0] + lean * t * height + radius * a.cos(),
+                base[1] + t * height,
+                base[2] + radius * a.sin()
+            );
+        }
+    }
+    for i in 0..loops - 1 {
+        for j in 0..sides {
+            let a = first + i * sides + j;
+            let b = first + i * sides + (j + 1) % sides;
+            s += &format!("f {a} {b} {} {}\n", b + sides, a + sides);
+        }
+    }
+    s
+}
+
+#[test]
+fn a_mesh_in_pieces_keeps_what_touches_and_refuses_debris() {
+    let d = temp_dir("pieces");
+    // A stem, and a second stem 20 cm away that touches nothing.
+    let apart = tube_obj([0.0, 0.0, 0.0], 0.5, 0.0, 0.01, 1)
+        + &tube_obj([0.2, 0.0, 0.0], 0.4, 0.0, 0.01, 81);
+    std::fs::write(d.join("apart.obj"), &apart).unwrap();
+    refused(
+        &rainbough_in(&["validate", "--mesh", "apart.obj"], &d),
+        &[
+            "apart.obj",
+            "1 bark piece",
+            "140 triangles, 80 vertices",
+            "pieces = \"largest\"",
+        ],
+    );
+    // With import.pieces = "largest" the stray stem is dropped, with a
+    // warning.
+    std::fs::write(
+        d.join("largest.toml"),
+        "[branch.source.mesh]\nfile = \"apart.obj\"\n[branch.source.mesh.import]\npieces = \"largest\"\n",
+    )
+    .unwrap();
+    let o = rainbough_in(&["validate", "largest.toml"], &d);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("dropped 1 bark piece"),
+        "{}",
+        stderr(&o)
+    );
+    // A branch pushed into the stem (no shared vertex) is part of it.
+    let pierced = tube_obj([0.0, 0.0, 0.0], 0.5, 0.0, 0.01, 1)
+        + &tube_obj([-0.005, 0.25, 0.0], 0.3, 0.8, 0.006, 81);
+    std::fs::write(d.join("pierced.obj"), &pierced).unwrap();
+    let o = rainbough_in(&["validate", "--mesh", "pierced.obj"], &d);
+    assert!(o.status.success(), "{}", stderr(&o));
+}

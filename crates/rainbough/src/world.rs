@@ -247,6 +247,7 @@ impl World {
             }
         };
         // The branch skeleton, and foliage from a mesh file.
+        let mut mesh_warnings = Vec::new();
         let (mut skeleton, foliage_mesh, mesh_bark): (Skeleton, TriMesh, Option<TriMesh>) =
             match &scene.branch.source {
                 BranchSource::Procedural(p) => (
@@ -257,6 +258,7 @@ impl World {
                 BranchSource::Mesh(m) => {
                     let path = scene.base_dir.join(&m.file);
                     let loaded = load_obj(&path, &m.import)?;
+                    mesh_warnings.extend(loaded.warnings.iter().cloned());
                     crate::skeleton::check_elongation(&loaded.bark)
                         .map_err(skel_err(&loaded.path))?;
                     let (lo, hi) = loaded.bark.bounds();
@@ -428,7 +430,7 @@ impl World {
             ledger: WaterLedger::default(),
             events: WaterEvents::default(),
             last_impacts: Vec::new(),
-            warnings,
+            warnings: mesh_warnings.into_iter().chain(warnings).collect(),
             sag_free,
             collider,
             bark_influences,

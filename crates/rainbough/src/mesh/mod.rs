@@ -8,6 +8,7 @@
 //! [`crate::skeleton::skin`].
 
 mod obj;
+pub mod pieces;
 
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
@@ -56,6 +57,20 @@ pub enum MeshError {
         index: i64,
         /// Vertices in the file.
         count: usize,
+    },
+    /// The bark is in pieces that do not touch.
+    #[error(
+        "mesh {path}: {count} bark piece(s) touch neither the largest piece nor a piece attached to it, \
+         and would fall as debris: {pieces}; remove them from the file, or set \
+         branch.source.mesh.import.pieces = \"largest\" to drop them"
+    )]
+    Pieces {
+        /// File.
+        path: String,
+        /// How many.
+        count: usize,
+        /// Their sizes and places.
+        pieces: String,
     },
     /// Nothing to build a branch from.
     #[error("mesh {path} has no {what}faces{hint}")]
@@ -119,6 +134,10 @@ pub struct MeshImport {
     /// bark, matched case-insensitively as substrings (default: "leaf",
     /// "leaves", "foliage", "canopy", "treetop").
     pub foliage_names: Vec<String>,
+    /// What to do with bark pieces that touch no other piece (default:
+    /// refuse the mesh, listing them; `largest`: keep the largest piece and
+    /// what touches it, drop the rest with a warning).
+    pub pieces: pieces::PiecePolicy,
 }
 
 impl Default for MeshImport {
@@ -130,6 +149,7 @@ impl Default for MeshImport {
             foliage_names: ["leaf", "leaves", "foliage", "canopy", "treetop"]
                 .map(String::from)
                 .to_vec(),
+            pieces: pieces::PiecePolicy::Attached,
         }
     }
 }

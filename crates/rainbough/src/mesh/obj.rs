@@ -34,6 +34,8 @@ pub struct LoadedMesh {
     pub file_vertices: usize,
     /// `f` lines in the file.
     pub file_faces: usize,
+    /// Things worth telling the user (bark pieces dropped).
+    pub warnings: Vec<String>,
 }
 
 /// Checks what `tobj` reports only vaguely: non-finite coordinates and face
@@ -194,7 +196,7 @@ pub fn load_obj(path: impl AsRef<Path>, import: &MeshImport) -> Result<LoadedMes
             path: shown,
             what: "bark ",
             hint: format!(
-                ": every part was taken as foliage ({}); change `foliage_names` in the scene's [branch.mesh]",
+                ": every part was taken as foliage ({}); change branch.source.mesh.import.foliage_names",
                 names.join(", ")
             ),
         });
@@ -203,6 +205,29 @@ pub fn load_obj(path: impl AsRef<Path>, import: &MeshImport) -> Result<LoadedMes
     // vertices even when another group's faces use them).
     compact(&mut bark);
     compact(&mut foliage);
+    // Bark in pieces: keep what holds together.
+    let mut warnings = Vec::new();
+    let (kept, left) = super::pieces::attached_pieces(&bark);
+    if !left.is_empty() {
+        let listed = super::pieces::describe(&left);
+        match import.pieces {
+            super::pieces::PiecePolicy::Attached => {
+                return Err(MeshError::Pieces {
+                    path: shown,
+                    count: left.len(),
+                    pieces: listed,
+                });
+            }
+            super::pieces::PiecePolicy::Largest => {
+                warnings.push(format!(
+                    "{shown}: dropped {} bark piece(s) that touch nothing kept: {listed}",
+                    left.len()
+                ));
+                bark = super::pieces::keep(&bark, &kept);
+                compact(&mut bark);
+            }
+        }
+    }
     Ok(LoadedMesh {
         path: shown,
         bark,
@@ -210,6 +235,7 @@ pub fn load_obj(path: impl AsRef<Path>, import: &MeshImport) -> Result<LoadedMes
         parts,
         file_vertices,
         file_faces,
+        warnings,
     })
 }
 
