@@ -10,10 +10,11 @@
 //! until it has a name; `ALL` is the list to extend beside it.
 
 use crate::bench::rod::CantileverMode;
+use crate::mesh::pieces::PiecePolicy;
 use crate::mesh::{Unit, UpAxis};
 use crate::render::pov::Quality;
 use crate::rod::{DampingModel, Integrator};
-use crate::scene::Preset;
+use crate::scene::{Preset, StartState};
 
 /// An enum with a fixed list of values, each with one name.
 pub trait Named: Copy + Sized + 'static {
@@ -90,6 +91,20 @@ impl Named for Unit {
     }
 }
 
+impl Named for StartState {
+    const ALL: &'static [Self] = &StartState::ALL;
+    fn name(self) -> &'static str {
+        StartState::name(self)
+    }
+}
+
+impl Named for PiecePolicy {
+    const ALL: &'static [Self] = &PiecePolicy::ALL;
+    fn name(self) -> &'static str {
+        PiecePolicy::name(self)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -122,5 +137,7 @@ mod tests {
         check::<UpAxis>(serde_name);
         check::<Unit>(serde_name);
         check::<Quality>(|_| None);
+        check::<StartState>(serde_name);
+        check::<PiecePolicy>(serde_name);
     }
 }
