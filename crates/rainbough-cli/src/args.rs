@@ -97,7 +97,7 @@ pub struct RunArgs {
     pub seed: Option<u64>,
     /// Worker threads for the collision queries [default: one per core].
     /// Results do not depend on it.
-    #[arg(long)]
+    #[arg(long, value_parser = threads())]
     pub threads: Option<usize>,
     /// How to turn the frames into pictures: the fast preview renderer
     /// (built in) draws each frame into frames/; gpu draws the same picture
@@ -136,8 +136,8 @@ pub struct PictureArgs {
     /// (photons for the drops' caustics, anti-aliasing).
     #[arg(long, value_parser = named::<Quality>(), default_value = "draft")]
     pub quality: Quality,
-    /// POV-Ray processes at once [default: one per core].
-    #[arg(long)]
+    /// POV-Ray processes at once, 1 to 1024 [default: one per core].
+    #[arg(long, value_parser = jobs())]
     pub jobs: Option<usize>,
     /// Do not make rain.mp4 and rain.gif from the frames.
     #[arg(long)]
@@ -161,6 +161,16 @@ impl PictureArgs {
         self.jobs
             .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, usize::from))
     }
+}
+
+/// `--threads`: 1 to the library's limit.
+fn threads() -> clap::builder::RangedU64ValueParser<usize> {
+    clap::builder::RangedU64ValueParser::new().range(1..=rainbough::run::MAX_THREADS)
+}
+
+/// `--jobs`: 1 to the library's limit.
+fn jobs() -> clap::builder::RangedU64ValueParser<usize> {
+    clap::builder::RangedU64ValueParser::new().range(1..=rainbough::run::MAX_JOBS)
 }
 
 /// Refuses a picture size outside the renderers' range.
@@ -250,7 +260,7 @@ pub struct WindowArgs {
     #[arg(long, value_parser = named::<Integrator>())]
     pub integrator: Option<Integrator>,
     /// Worker threads [default: one per core]. Results do not depend on it.
-    #[arg(long)]
+    #[arg(long, value_parser = threads())]
     pub threads: Option<usize>,
     /// Print one JSON object as the last line.
     #[arg(long)]
@@ -356,7 +366,7 @@ pub struct RainBench {
     #[arg(long)]
     pub dt: Option<f64>,
     /// Worker threads for the collision queries [default: one per core].
-    #[arg(long)]
+    #[arg(long, value_parser = threads())]
     pub threads: Option<usize>,
     /// Print one JSON object as the last line.
     #[arg(long)]

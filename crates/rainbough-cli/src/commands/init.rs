@@ -15,6 +15,15 @@ pub fn init(args: &InitArgs) -> anyhow::Result<()> {
             "{path} exists; pass --force to overwrite it"
         )));
     }
+    // --force replaces a regular file only: never a link's target, a FIFO
+    // or a device.
+    if let Ok(meta) = std::fs::symlink_metadata(&args.path)
+        && !meta.file_type().is_file()
+    {
+        return Err(bad_input(format!(
+            "{path} is not a regular file (a link, a FIFO or a device); init writes only regular files"
+        )));
+    }
     rainbough::export::write_atomic(&args.path, STARTER.as_bytes())?;
     eprintln!("wrote {path}; check it with: rainbough validate {path}");
     Ok(())

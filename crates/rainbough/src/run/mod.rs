@@ -17,6 +17,13 @@ use crate::scene::ResolvedModel;
 use crate::water::{WaterEvents, WaterLedger};
 use crate::world::{StageTimings, World, WorldCounts, WorldError};
 
+/// Most worker threads a run or a benchmark may ask for: more than any
+/// machine has cores, and few enough that starting them is instant.
+pub const MAX_THREADS: u64 = 1024;
+
+/// Most renderer processes (POV-Ray) at once.
+pub const MAX_JOBS: u64 = 1024;
+
 /// A node slower than this counts as at rest, m/s: it moves 3 um in a
 /// frame at 30 frames per second, far below what a frame can show.
 pub const REST_SPEED: f64 = 1e-4;

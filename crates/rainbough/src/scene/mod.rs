@@ -98,6 +98,9 @@ impl Preset {
     }
 }
 
+/// Longest scene name, characters.
+pub const MAX_NAME_CHARS: usize = 200;
+
 /// The state the rods start in (SPEC.md section 2, "Rest state").
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -585,6 +588,23 @@ impl Scene {
             value,
             expected: expected.to_string(),
         };
+        // The name goes into summaries, plot titles, POV-Ray and glTF
+        // files: printable text of a sensible length.
+        if self.name.chars().count() > MAX_NAME_CHARS || self.name.chars().any(char::is_control) {
+            let shown: String = self.name.chars().take(40).collect();
+            return Err(bad(
+                "name",
+                format!(
+                    "{shown:?}{}",
+                    if self.name.chars().count() > 40 {
+                        "..."
+                    } else {
+                        ""
+                    }
+                ),
+                &format!("at most {MAX_NAME_CHARS} printable characters (no control characters)"),
+            ));
+        }
         let sim = &self.simulation;
         if !(sim.duration.is_finite() && sim.duration > 0.0 && sim.duration <= 1e5) {
             return Err(bad(
@@ -593,11 +613,11 @@ impl Scene {
                 "a time in (0, 1e5] s",
             ));
         }
-        if !(sim.frame_rate.is_finite() && sim.frame_rate > 0.0 && sim.frame_rate <= 10_000.0) {
+        if !(sim.frame_rate.is_finite() && sim.frame_rate >= 1.0 && sim.frame_rate <= 10_000.0) {
             return Err(bad(
                 "simulation.frame_rate",
                 sim.frame_rate.to_string(),
-                "a rate in (0, 10000] per s",
+                "a rate in [1, 10000] per s",
             ));
         }
         if !(1..=100_000).contains(&sim.steps_per_frame) {
