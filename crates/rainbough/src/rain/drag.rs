@@ -133,21 +133,27 @@ pub fn advance_velocity(
 }
 
 /// Advances a drop's velocity `v` by `dt` under drag model "none" (the
-/// paper's): gravity `g` alone along the vertical, while across it the drop
-/// goes with the wind `w`, so that its fall direction follows the wind
-/// (and its gusts) and turns toward the vertical as the drop gathers
-/// speed. That is the paper's reading of wind changing the fall direction
-/// without a drag law; drops released from leaves get the same.
+/// paper's): gravity `g` alone along the vertical; across it the drop goes
+/// with the air, taking up `wind_change`, the change of the wind over the
+/// step, so that its fall direction follows the gusts. With no drag law
+/// there is no relaxation toward the wind: a drop keeps the sideways speed
+/// it had, the wind's at its birth (spawned or let go by a leaf, see
+/// [`Rain::release`](super::Rain::release)) or the one it was given.
 #[must_use]
 pub fn advance_without_drag(
     v: glam::DVec3,
-    w: glam::DVec3,
+    wind_change: glam::DVec3,
     g: glam::DVec3,
     dt: f64,
 ) -> glam::DVec3 {
+    v + g * dt + across(wind_change, g)
+}
+
+/// The part of `w` across gravity `g` (all of it without gravity).
+#[must_use]
+pub fn across(w: glam::DVec3, g: glam::DVec3) -> glam::DVec3 {
     let down = g.normalize_or_zero();
-    let along = v.dot(down) * down + g * dt;
-    along + (w - w.dot(down) * down)
+    w - w.dot(down) * down
 }
 
 #[cfg(test)]
@@ -167,17 +173,21 @@ mod tests {
     }
 
     #[test]
-    fn without_drag_a_drop_falls_freely_and_goes_with_the_wind() {
-        // From rest in a 3 m/s wind: after 1 s at 1/30 s steps it falls at
-        // g t = 9.81 m/s (free fall, exact in the velocity) and moves
-        // across at the wind's speed from the first step.
+    fn without_drag_a_drop_falls_freely_and_follows_a_gust() {
+        // Falling across a gust that turns the wind from (3, -1) to (5, 1)
+        // m/s: the drop's sideways velocity changes by the wind's change,
+        // exactly, and its fall is free (g t after 1 s at 1/30 s steps).
         let g = glam::DVec3::new(0.0, 0.0, -9.81);
-        let w = glam::DVec3::new(3.0, -1.0, 0.0);
-        let mut v = glam::DVec3::ZERO;
-        for _ in 0..30 {
-            v = advance_without_drag(v, w, g, 1.0 / 30.0);
-            assert_eq!((v.x, v.y), (3.0, -1.0));
+        let mut v = glam::DVec3::new(3.0, -1.0, 0.0);
+        for k in 0..30 {
+            let change = if k == 10 {
+                glam::DVec3::new(2.0, 2.0, 0.7)
+            } else {
+                glam::DVec3::ZERO
+            };
+            v = advance_without_drag(v, change, g, 1.0 / 30.0);
         }
+        assert_eq!((v.x, v.y), (5.0, 1.0));
         assert!((v.z + 9.81).abs() < 1e-12, "{v}");
     }
 

@@ -86,6 +86,8 @@ impl Rain {
                 rng: Pcg64::seed_from_u64(seed ^ 0x7261_696e), // "rain"
                 signal: Signal::default(),
                 scripted_done: vec![false; params.drops.len()],
+                air: None,
+                gravity: DVec3::NEG_Z,
             },
             warnings,
         )
@@ -101,6 +103,15 @@ impl Rain {
     pub fn release(&mut self, position: DVec3, velocity: DVec3, volume: f64) {
         let d = (6.0 * volume / std::f64::consts::PI).cbrt();
         let k = self.drag_of(d);
+        // Without a drag law nothing would ever give a released drop the
+        // wind: it leaves with the air's motion across gravity.
+        let velocity = match self.drag_model {
+            DragModel::Terminal => velocity,
+            DragModel::None => {
+                let air = self.air.unwrap_or(DVec3::from_array(self.params.wind));
+                velocity + drag::across(air, self.gravity)
+            }
+        };
         self.drops.push(position, velocity, d, k);
     }
 
@@ -164,13 +175,16 @@ impl Rain {
     /// the start of the step is kept in [`Drops::previous`].
     pub fn advance(&mut self, t: f64, dt: f64, g: DVec3) {
         let wind = self.wind_at(t);
+        let change = wind - self.air.unwrap_or(wind);
+        self.air = Some(wind);
+        self.gravity = g;
         let d = &mut self.drops;
         for i in 0..d.position.len() {
             d.previous[i] = d.position[i];
             let v = if d.drag[i] > 0.0 {
                 drag::advance_velocity(d.velocity[i], wind, g, d.drag[i], dt)
             } else {
-                drag::advance_without_drag(d.velocity[i], wind, g, dt)
+                drag::advance_without_drag(d.velocity[i], change, g, dt)
             };
             d.velocity[i] = v;
             d.position[i] += v * dt;

@@ -80,6 +80,11 @@ pub struct Rain {
     rng: Pcg64,
     signal: Signal,
     scripted_done: Vec<bool>,
+    /// The wind at the last advance (drops without drag take up its
+    /// changes).
+    air: Option<glam::DVec3>,
+    /// The gravity of the last advance, whose direction is the vertical.
+    gravity: glam::DVec3,
 }
 
 /// What [`Rain::spawn`] added.
@@ -96,6 +101,35 @@ mod tests {
     use glam::DVec3;
 
     use super::*;
+
+    #[test]
+    fn without_drag_a_released_drop_leaves_with_the_wind() {
+        // A drop let go at rest by a leaf in a steady 3 m/s wind, under
+        // drag "none": it leaves at the wind's speed across gravity, and
+        // keeps it while it falls freely.
+        let params = RainParams {
+            enabled: false,
+            wind: [3.0, 0.0, 0.0],
+            ..RainParams::default()
+        };
+        let (mut rain, _) = Rain::new(
+            &params,
+            Schedule::DropCount,
+            DragModel::None,
+            DVec3::ZERO,
+            DVec3::ONE,
+            1,
+        );
+        let g = DVec3::new(0.0, 0.0, -9.81);
+        rain.advance(0.0, 0.01, g);
+        rain.release(DVec3::new(0.5, 0.5, 0.5), DVec3::ZERO, 4e-9);
+        for k in 1..=10 {
+            rain.advance(k as f64 * 0.01, 0.01, g);
+        }
+        let v = rain.drops.velocity[0];
+        assert_eq!((v.x, v.y), (3.0, 0.0));
+        assert!((v.z + 9.81 * 0.1).abs() < 1e-12, "{v}");
+    }
 
     #[test]
     fn the_rain_rate_schedule_delivers_its_rain_rate() {
