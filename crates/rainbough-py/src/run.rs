@@ -13,6 +13,7 @@ use rainbough::render::pov::Quality;
 use rainbough::render::preview::SoftwarePreview;
 use rainbough::render::tools;
 use rainbough::run::{RunOptions, clear_frames, run_with};
+use rainbough::scene::UsdFormat;
 use rainbough::world::World as RWorld;
 
 use crate::convert::serde_to_py;
@@ -79,7 +80,9 @@ pub fn run<'py>(
         out_dir: out.clone(),
         obj_every: s.output.obj_every,
         pov,
-        gltf: true,
+        gltf: s.output.gltf,
+        gltf_wet_textures: s.output.gltf_wet_textures,
+        usd: s.output.usd != UsdFormat::Off,
         preview: preview.then_some(size),
     };
     let (summary, _timings) = py

@@ -387,6 +387,8 @@ fn the_ledger_balances_and_runs_repeat_bit_for_bit_on_any_thread_count() {
                 obj_every: 0,
                 pov: false,
                 gltf: false,
+                gltf_wet_textures: false,
+                usd: false,
                 preview: None,
             };
             let (summary, _) = rainbough::run::run(&mut world, &opts, |_, _| {}).unwrap();

@@ -362,6 +362,8 @@ fn same_scene_and_seed_give_the_same_bytes() {
             obj_every: 5,
             pov: false,
             gltf: false,
+            gltf_wet_textures: false,
+            usd: false,
             preview: None,
         };
         rainbough::run::run(&mut world, &opts, |_, _| {}).unwrap();

@@ -422,6 +422,8 @@ fn ten_seconds_of_default_rain_balance_and_show_every_behaviour() {
         obj_every: 0,
         pov: false,
         gltf: false,
+        gltf_wet_textures: false,
+        usd: false,
         preview: None,
     };
     let (s, _) = rainbough::run::run(&mut world, &opts, |_, _| {}).unwrap();

@@ -7,6 +7,7 @@ use rainbough::render::FrameRenderer;
 use rainbough::render::preview::SoftwarePreview;
 use rainbough::render::tools;
 use rainbough::run::{RunOptions, RunSummary, RunTimings};
+use rainbough::scene::UsdFormat;
 
 use super::render::{make_video, render_and_video};
 use super::{build_world, load_scene, set_threads};
@@ -55,7 +56,9 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
         out_dir: out_dir.clone(),
         obj_every: scene.output.obj_every,
         pov: render == RenderArg::Povray,
-        gltf: true,
+        gltf: scene.output.gltf,
+        gltf_wet_textures: scene.output.gltf_wet_textures,
+        usd: scene.output.usd != UsdFormat::Off,
         preview: drawn.then_some(size),
     };
     let bar = progress_bar(

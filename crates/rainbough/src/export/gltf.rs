@@ -1,7 +1,18 @@
-//! glTF 2.0 (`anim.glb`): the bark and the leaves as one skinned mesh whose
-//! joints are the rod rings and the leaf plates, animated frame by frame,
-//! and the water on the leaves as animated nodes (a pool of spheres, one
-//! per drop, of the drop's volume; unused ones scaled to zero).
+//! glTF 2.0 (`anim.glb`) that carries the look: the bark and the leaves
+//! as one skinned mesh whose joints are the rod rings and the leaf plates,
+//! animated frame by frame; each kind of leaf with its dry colour texture,
+//! the outline in its alpha (`alphaMode: MASK`) and its normal map, the
+//! bark with its colour and roughness; the water on the leaves as animated
+//! nodes sharing one drop mesh (a pool of spheres, one per drop, of the
+//! drop's volume; unused ones scaled to zero), of a glass-like water
+//! material (KHR_materials_transmission, KHR_materials_ior 1.33,
+//! KHR_materials_volume); the scene's camera and its lights
+//! (KHR_lights_punctual); the frame rate in the scene's `extras`.
+//!
+//! The drop pool is nodes, not EXT_mesh_gpu_instancing: that extension's
+//! per-instance transforms are accessors, which a glTF animation cannot
+//! drive, so instanced drops could not move. The nodes share one mesh, so
+//! an importer keeps one copy of its data.
 //!
 //! glTF is y up, rainbough z up: a point (x, y, z) is written (x, z, -y),
 //! a rotation q as c q c^-1 with c the quarter turn about x that does it.
@@ -9,24 +20,43 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use glam::{DMat4, DQuat, DVec3};
+use glam::{DMat3, DMat4, DQuat, DVec3};
 use gltf_json as json;
+use image::RgbaImage;
 use json::validation::Checked::Valid;
 use json::validation::USize64;
 
+use crate::export::recording::{Recording, rest_joint_frames};
 use crate::export::{ExportError, write_atomic};
-use crate::rod::{Frame, RingId};
+use crate::rod::RingId;
 use crate::world::World;
 
-/// The animation so far: per frame, the pose of every joint and the water.
-#[derive(Clone, Debug, Default)]
-pub struct GltfRecorder {
-    times: Vec<f32>,
-    /// Per frame, per joint: translation and rotation (glTF axes).
-    joints: Vec<Vec<([f32; 3], [f32; 4])>>,
-    /// Per frame: drop centres (glTF axes) and radii.
-    drops: Vec<Vec<([f32; 3], f32)>>,
-}
+/// Index of refraction of water (20 C, visible light).
+pub const WATER_IOR: f32 = 1.33;
+
+/// Illuminance of a scene light, lux. POV-Ray's lights do not fade with
+/// distance, so each is written as a directional light; a white
+/// Lambertian surface under irradiance pi W/m^2 has radiance 1 W/(m^2 sr),
+/// the display white a POV-Ray light of colour 1 gives it, and glTF counts
+/// 683 lm per W.
+pub const LIGHT_LUX: f32 = std::f32::consts::PI * 683.0;
+
+/// Colour of the bark, linear RGB, as the POV-Ray frames draw it.
+pub const BARK_COLOUR: [f32; 3] = [0.32, 0.22, 0.14];
+
+/// Roughness of the bark: a matte, barely glossy surface.
+pub const BARK_ROUGHNESS: f32 = 0.85;
+
+/// Alpha below which a leaf texel is outside the outline.
+const ALPHA_CUTOFF: f32 = 0.5;
+
+/// Thickness of the water material's volume, m: the diameter of a typical
+/// 2 mm drop (KHR_materials_volume asks for the mesh's mean thickness).
+const WATER_THICKNESS: f32 = 0.002;
+
+/// Attenuation distance of the water material, m (with a white
+/// attenuation colour it changes nothing; see `water_material`).
+const WATER_ATTENUATION_DISTANCE: f32 = 100.0;
 
 fn basis() -> DQuat {
     DQuat::from_rotation_x(-std::f64::consts::FRAC_PI_2)
@@ -43,65 +73,28 @@ fn rot_to_gltf(r: DQuat) -> [f32; 4] {
     [q.x as f32, q.y as f32, q.z as f32, q.w as f32]
 }
 
-/// Joint frames now: every ring, then every leaf.
-fn joint_frames(world: &World) -> Vec<Frame> {
-    let mut out: Vec<Frame> = (0..world.rods.ring_count())
-        .map(|i| {
-            world
-                .rods
-                .ring_frame(RingId(i as u32))
-                .expect("ring in range")
-        })
-        .collect();
-    out.extend(world.leaves.iter().map(|l| l.frame(&world.rods)));
-    out
+/// The rotation of a camera (or a light) at `eye` looking at `target`,
+/// z up: its local -z toward the target and its local y up, as glTF and
+/// USD cameras look (rainbough axes).
+#[must_use]
+pub fn look_rotation(eye: DVec3, target: DVec3) -> DQuat {
+    let forward = (target - eye).normalize_or(DVec3::Y);
+    let right = forward.cross(DVec3::Z).try_normalize().unwrap_or(DVec3::X);
+    let up = right.cross(forward);
+    DQuat::from_mat3(&DMat3::from_cols(right, up, -forward))
 }
 
-fn rest_joint_frames(world: &World) -> Vec<Frame> {
-    let mut out: Vec<Frame> = (0..world.rods.ring_count())
-        .map(|i| {
-            world
-                .rods
-                .ring_rest_frame(RingId(i as u32))
-                .expect("ring in range")
-        })
-        .collect();
-    out.extend(world.leaves.iter().map(|l| l.rest_frame));
-    out
-}
-
-impl GltfRecorder {
-    /// Records the world's pose now.
-    pub fn record(&mut self, world: &World) {
-        self.times.push(world.time() as f32);
-        self.joints.push(
-            joint_frames(world)
-                .iter()
-                .map(|f| (to_gltf(f.origin), rot_to_gltf(f.rotation)))
-                .collect(),
-        );
-        let theta = world.scene.water.theta();
-        let mut drops = Vec::new();
-        for (k, leaf) in world.leaves.iter().enumerate() {
-            let template = &world.templates[leaf.template];
-            let f = leaf.frame(&world.rods);
-            for d in &world.water[k].drops {
-                let (p, _, _, n) = crate::water::surface(template, d.position);
-                let r = (3.0 * d.volume / (4.0 * std::f64::consts::PI)).cbrt();
-                // The sphere's centre sits a little above the leaf, as a
-                // cap of the contact angle would.
-                let c = p + n * r * (1.0 - theta.cos()) * 0.5;
-                drops.push((to_gltf(f.transform_point(c)), r as f32));
-            }
+/// Vertex normals, area-weighted over the triangles around each vertex.
+fn vertex_normals(positions: &[DVec3], triangles: &[[u32; 3]]) -> Vec<DVec3> {
+    let mut n = vec![DVec3::ZERO; positions.len()];
+    for t in triangles {
+        let [a, b, c] = t.map(|i| positions[i as usize]);
+        let f = (b - a).cross(c - a);
+        for i in t {
+            n[*i as usize] += f;
         }
-        self.drops.push(drops);
     }
-
-    /// Frames recorded.
-    #[must_use]
-    pub fn frames(&self) -> usize {
-        self.times.len()
-    }
+    n.into_iter().map(|v| v.normalize_or(DVec3::Z)).collect()
 }
 
 struct Bin {
@@ -178,32 +171,301 @@ fn bounds(points: &[[f32; 3]]) -> (serde_json::Value, serde_json::Value) {
     (serde_json::json!(lo), serde_json::json!(hi))
 }
 
-fn material(
-    root: &mut json::Root,
-    name: &str,
-    rgba: [f32; 4],
-    blend: bool,
-) -> json::Index<json::Material> {
+/// Encodes an image as PNG bytes.
+pub(crate) fn png_bytes(img: &RgbaImage) -> Vec<u8> {
+    let mut bytes = Vec::new();
+    img.write_to(
+        &mut std::io::Cursor::new(&mut bytes),
+        image::ImageFormat::Png,
+    )
+    .expect("PNG encodes into memory");
+    bytes
+}
+
+fn texture_info(index: json::Index<json::Texture>) -> json::texture::Info {
+    json::texture::Info {
+        index,
+        tex_coord: 0,
+        extensions: None,
+        extras: Default::default(),
+    }
+}
+
+/// The textures and materials of the file, built as they are needed.
+struct Looks {
+    sampler: Option<json::Index<json::texture::Sampler>>,
+}
+
+impl Looks {
+    /// A PNG texture stored in the binary chunk.
+    fn texture(
+        &mut self,
+        root: &mut json::Root,
+        bin: &mut Bin,
+        name: &str,
+        img: &RgbaImage,
+    ) -> json::Index<json::Texture> {
+        let sampler = *self.sampler.get_or_insert_with(|| {
+            root.push(json::texture::Sampler {
+                mag_filter: Some(Valid(json::texture::MagFilter::Linear)),
+                min_filter: Some(Valid(json::texture::MinFilter::LinearMipmapLinear)),
+                name: None,
+                // The outline lies inside the texture space: clamping keeps
+                // the edge texels from bleeding across.
+                wrap_s: Valid(json::texture::WrappingMode::ClampToEdge),
+                wrap_t: Valid(json::texture::WrappingMode::ClampToEdge),
+                extensions: None,
+                extras: Default::default(),
+            })
+        });
+        let view = bin.view(root, &png_bytes(img), None);
+        let image = root.push(json::Image {
+            buffer_view: Some(view),
+            mime_type: Some(json::image::MimeType("image/png".into())),
+            name: Some(name.into()),
+            uri: None,
+            extensions: None,
+            extras: Default::default(),
+        });
+        root.push(json::Texture {
+            name: Some(name.into()),
+            sampler: Some(sampler),
+            source: image,
+            extensions: None,
+            extras: Default::default(),
+        })
+    }
+
+    /// A leaf's material: colour and outline from `colour`, veins from
+    /// `normal`.
+    fn leaf(
+        &mut self,
+        root: &mut json::Root,
+        bin: &mut Bin,
+        name: &str,
+        colour: &RgbaImage,
+        normal: json::Index<json::Texture>,
+    ) -> json::Index<json::Material> {
+        let colour = self.texture(root, bin, &format!("{name}_colour"), colour);
+        root.push(json::Material {
+            name: Some(name.into()),
+            alpha_mode: Valid(json::material::AlphaMode::Mask),
+            alpha_cutoff: Some(json::material::AlphaCutoff(ALPHA_CUTOFF)),
+            double_sided: true,
+            pbr_metallic_roughness: json::material::PbrMetallicRoughness {
+                base_color_texture: Some(texture_info(colour)),
+                metallic_factor: json::material::StrengthFactor(0.0),
+                roughness_factor: json::material::StrengthFactor(0.6),
+                ..Default::default()
+            },
+            normal_texture: Some(json::material::NormalTexture {
+                index: normal,
+                scale: 1.0,
+                tex_coord: 0,
+                extensions: None,
+                extras: Default::default(),
+            }),
+            ..Default::default()
+        })
+    }
+}
+
+fn bark_material(root: &mut json::Root) -> json::Index<json::Material> {
+    let [r, g, b] = BARK_COLOUR;
     root.push(json::Material {
-        name: Some(name.into()),
-        alpha_mode: Valid(if blend {
-            json::material::AlphaMode::Blend
-        } else {
-            json::material::AlphaMode::Opaque
-        }),
+        name: Some("bark".into()),
+        alpha_mode: Valid(json::material::AlphaMode::Opaque),
         double_sided: true,
         pbr_metallic_roughness: json::material::PbrMetallicRoughness {
-            base_color_factor: json::material::PbrBaseColorFactor(rgba),
+            base_color_factor: json::material::PbrBaseColorFactor([r, g, b, 1.0]),
             metallic_factor: json::material::StrengthFactor(0.0),
-            roughness_factor: json::material::StrengthFactor(if blend { 0.05 } else { 0.8 }),
+            roughness_factor: json::material::StrengthFactor(BARK_ROUGHNESS),
             ..Default::default()
         },
         ..Default::default()
     })
 }
 
+/// Water: clear, smooth, fully transmissive, ior 1.33, with the volume of
+/// a drop so that importers refract through it rather than treating it as
+/// a thin sheet.
+fn water_material(root: &mut json::Root) -> json::Index<json::Material> {
+    use json::extensions::material as ext;
+    root.push(json::Material {
+        name: Some("water".into()),
+        alpha_mode: Valid(json::material::AlphaMode::Opaque),
+        double_sided: false,
+        pbr_metallic_roughness: json::material::PbrMetallicRoughness {
+            base_color_factor: json::material::PbrBaseColorFactor([1.0; 4]),
+            metallic_factor: json::material::StrengthFactor(0.0),
+            roughness_factor: json::material::StrengthFactor(0.0),
+            ..Default::default()
+        },
+        extensions: Some(ext::Material {
+            transmission: Some(ext::Transmission {
+                transmission_factor: ext::TransmissionFactor(1.0),
+                transmission_texture: None,
+                extras: Default::default(),
+            }),
+            ior: Some(ext::Ior {
+                ior: ext::IndexOfRefraction(WATER_IOR),
+                extras: Default::default(),
+            }),
+            volume: Some(ext::Volume {
+                thickness_factor: ext::ThicknessFactor(WATER_THICKNESS),
+                thickness_texture: None,
+                // The extension's default, infinity, serialises as null;
+                // clear water absorbs little over metres, and a white
+                // attenuation colour absorbs nothing at any distance.
+                attenuation_distance: ext::AttenuationDistance(WATER_ATTENUATION_DISTANCE),
+                attenuation_color: ext::AttenuationColor::default(),
+                extras: Default::default(),
+            }),
+            ..Default::default()
+        }),
+        ..Default::default()
+    })
+}
+
+/// The scene's camera as a glTF camera node: position, look-at, field of
+/// view (the scene gives it horizontally, glTF vertically) and aspect.
+fn camera_node(root: &mut json::Root, world: &World) -> json::Index<json::Node> {
+    let (eye, look, fov_deg) = crate::render::pov::camera_pose(world);
+    let cam = &world.scene.camera;
+    let aspect = f64::from(cam.width) / f64::from(cam.height.max(1));
+    let yfov = 2.0 * ((0.5 * fov_deg.to_radians()).tan() / aspect).atan();
+    let size = (world.rest_bounds().1 - world.rest_bounds().0).length();
+    let camera = root.push(json::Camera {
+        name: Some("camera".into()),
+        orthographic: None,
+        perspective: Some(json::camera::Perspective {
+            aspect_ratio: Some(aspect as f32),
+            yfov: yfov as f32,
+            zfar: None,
+            // A thousandth of the scene's size, so drops close to the lens
+            // are not clipped while depth stays precise.
+            znear: (1e-3 * size.max(0.05)) as f32,
+            extensions: None,
+            extras: Default::default(),
+        }),
+        type_: Valid(json::camera::Type::Perspective),
+        extensions: None,
+        extras: Default::default(),
+    });
+    root.push(json::Node {
+        name: Some("camera".into()),
+        camera: Some(camera),
+        translation: Some(to_gltf(eye)),
+        rotation: Some(json::scene::UnitQuaternion(rot_to_gltf(look_rotation(
+            eye, look,
+        )))),
+        ..Default::default()
+    })
+}
+
+/// The scene's lights, each a directional light (see [`LIGHT_LUX`])
+/// placed where the scene puts it and shining toward the camera's
+/// target.
+fn light_nodes(root: &mut json::Root, world: &World) -> Vec<json::Index<json::Node>> {
+    use json::extensions::scene::khr_lights_punctual as punctual;
+    let (_, look, _) = crate::render::pov::camera_pose(world);
+    let mut lights = Vec::new();
+    let mut nodes = Vec::new();
+    for (i, l) in world.scene.lights.iter().enumerate() {
+        let p = DVec3::from_array(l.position);
+        lights.push(punctual::Light {
+            color: l.colour.map(|c| c as f32),
+            extensions: None,
+            extras: Default::default(),
+            intensity: LIGHT_LUX,
+            name: Some(format!("light_{i}")),
+            range: None,
+            spot: None,
+            type_: Valid(punctual::Type::Directional),
+        });
+        nodes.push(root.push(json::Node {
+            name: Some(format!("light_{i}")),
+            translation: Some(to_gltf(p)),
+            rotation: Some(json::scene::UnitQuaternion(rot_to_gltf(look_rotation(
+                p, look,
+            )))),
+            extensions: Some(json::extensions::scene::Node {
+                khr_lights_punctual: Some(punctual::KhrLightsPunctual {
+                    light: json::Index::new(i as u32),
+                }),
+                ..Default::default()
+            }),
+            ..Default::default()
+        }));
+    }
+    if !lights.is_empty() {
+        root.extensions
+            .get_or_insert_with(Default::default)
+            .khr_lights_punctual = Some(json::extensions::root::KhrLightsPunctual { lights });
+    }
+    nodes
+}
+
+/// Vertex tangents for normal maps: the direction of increasing u on the
+/// surface, made orthogonal to the normal, and in `w` the handedness
+/// (+1 where increasing v turns the same way as `n x t`). A vertex whose
+/// triangles have no UV gradient gets any unit vector across its normal.
+fn vertex_tangents(
+    positions: &[DVec3],
+    uvs: &[[f64; 2]],
+    normals: &[DVec3],
+    triangles: &[[u32; 3]],
+) -> Vec<[f64; 4]> {
+    let mut tu = vec![DVec3::ZERO; positions.len()];
+    let mut tv = vec![DVec3::ZERO; positions.len()];
+    for t in triangles {
+        let [a, b, c] = t.map(|i| i as usize);
+        let (uv, p) = (
+            |i: usize| uvs.get(i).copied().unwrap_or([0.0; 2]),
+            positions,
+        );
+        let (e1, e2) = (p[b] - p[a], p[c] - p[a]);
+        let (d1, d2) = (
+            [uv(b)[0] - uv(a)[0], uv(b)[1] - uv(a)[1]],
+            [uv(c)[0] - uv(a)[0], uv(c)[1] - uv(a)[1]],
+        );
+        let det = d1[0] * d2[1] - d2[0] * d1[1];
+        if det == 0.0 {
+            continue;
+        }
+        let su = (e1 * d2[1] - e2 * d1[1]) / det;
+        let sv = (e2 * d1[0] - e1 * d2[0]) / det;
+        for i in [a, b, c] {
+            tu[i] += su;
+            tv[i] += sv;
+        }
+    }
+    normals
+        .iter()
+        .enumerate()
+        .map(|(i, n)| {
+            let t = (tu[i] - *n * n.dot(tu[i]))
+                .try_normalize()
+                .unwrap_or_else(|| n.any_orthonormal_vector());
+            let w = if n.cross(t).dot(tv[i]) < 0.0 {
+                -1.0
+            } else {
+                1.0
+            };
+            [t.x, t.y, t.z, w]
+        })
+        .collect()
+}
+
 /// Writes the recorded animation of `world` as a binary glTF to `path`.
-pub fn write_glb(world: &World, rec: &GltfRecorder, path: &Path) -> Result<(), ExportError> {
+/// With `wet_textures`, every leaf gets its own colour texture with the
+/// wet look it has now (the run's end).
+pub fn write_glb(
+    world: &World,
+    rec: &Recording,
+    wet_textures: bool,
+    path: &Path,
+) -> Result<(), ExportError> {
     let mut root = json::Root {
         asset: json::Asset {
             generator: Some(format!("rainbough {}", env!("CARGO_PKG_VERSION"))),
@@ -260,19 +522,31 @@ pub fn write_glb(world: &World, rec: &GltfRecorder, path: &Path) -> Result<(), E
 
     // The skinned mesh: bark (and file foliage), then every leaf.
     let mut positions: Vec<[f32; 3]> = Vec::new();
+    let mut normals: Vec<[f32; 3]> = Vec::new();
+    let mut tangents: Vec<[f32; 4]> = Vec::new();
+    let mut uvs: Vec<[f32; 2]> = Vec::new();
     let mut joints: Vec<[u16; 4]> = Vec::new();
     let mut weights: Vec<[f32; 4]> = Vec::new();
     let mut primitives = Vec::new();
     let mut push_part = |root: &mut json::Root,
                          bin: &mut Bin,
                          pos: &[DVec3],
+                         uv: &[[f64; 2]],
                          inf: &dyn Fn(usize) -> [(u16, f32); 2],
                          tris: &[[u32; 3]],
                          mat: json::Index<json::Material>|
      -> json::mesh::Primitive {
         let base = positions.len() as u32;
+        let nor = vertex_normals(pos, tris);
+        let tan = vertex_tangents(pos, uv, &nor, tris);
         for (i, p) in pos.iter().enumerate() {
             positions.push(to_gltf(*p));
+            normals.push(to_gltf(nor[i]));
+            let [tx, ty, tz, w] = tan[i];
+            let [tx, ty, tz] = to_gltf(DVec3::new(tx, ty, tz));
+            tangents.push([tx, ty, tz, w as f32]);
+            let [u, v] = uv.get(i).copied().unwrap_or([0.0, 0.0]);
+            uvs.push([u as f32, v as f32]);
             let [(a, wa), (b, wb)] = inf(i);
             // Unused joint slots name joint 0, as glTF asks.
             let (a, wa, b, wb) = if a == b {
@@ -312,18 +586,44 @@ pub fn write_glb(world: &World, rec: &GltfRecorder, path: &Path) -> Result<(), E
             targets: None,
         }
     };
-    let bark_mat = material(&mut root, "bark", [0.32, 0.22, 0.14, 1.0], false);
-    let leaf_mat = material(&mut root, "leaf", [0.18, 0.42, 0.12, 1.0], false);
-    let water_mat = material(&mut root, "water", [0.8, 0.9, 1.0, 0.35], true);
+    let bark_mat = bark_material(&mut root);
+    let water_mat = water_material(&mut root);
+    let mut looks = Looks { sampler: None };
+    // Per kind of leaf: its normal map, and (dry look) its material.
+    let mut kinds = Vec::with_capacity(world.templates.len());
+    for (t, template) in world.templates.iter().enumerate() {
+        let normal = looks.texture(
+            &mut root,
+            &mut bin,
+            &format!("leaf_kind_{t}_normal"),
+            &template.textures.normal,
+        );
+        let dry = (!wet_textures).then(|| {
+            looks.leaf(
+                &mut root,
+                &mut bin,
+                &format!("leaf_kind_{t}"),
+                &template.textures.dry,
+                normal,
+            )
+        });
+        kinds.push((normal, dry));
+    }
     let ring_influences = |skin: &[[(RingId, f64); 2]], i: usize| {
         let [(a, wa), (b, wb)] = skin[i];
         [(a.0 as u16, wa as f32), (b.0 as u16, wb as f32)]
     };
     let bark_inf = world.bark_influences_rest();
+    let mut bark_uvs = world.bark.uvs.clone();
+    if bark_uvs.len() != world.bark.positions.len() {
+        bark_uvs = vec![[0.0; 2]; world.bark.positions.len()];
+    }
+    bark_uvs.extend_from_slice(&world.foliage.uvs);
     let bark_prim = push_part(
         &mut root,
         &mut bin,
         &bark_inf.0,
+        &bark_uvs,
         &|i| ring_influences(&bark_inf.1, i),
         &bark_inf.2,
         bark_mat,
@@ -331,6 +631,14 @@ pub fn write_glb(world: &World, rec: &GltfRecorder, path: &Path) -> Result<(), E
     primitives.push(bark_prim);
     for (k, leaf) in world.leaves.iter().enumerate() {
         let t = &world.templates[leaf.template];
+        let (normal, dry) = kinds[leaf.template];
+        let mat = match dry {
+            Some(m) => m,
+            None => {
+                let img = crate::render::pov::leaf_texture(world, k);
+                looks.leaf(&mut root, &mut bin, &format!("leaf_{k}"), &img, normal)
+            }
+        };
         let pos: Vec<DVec3> = t
             .mesh
             .positions
@@ -342,9 +650,10 @@ pub fn write_glb(world: &World, rec: &GltfRecorder, path: &Path) -> Result<(), E
             &mut root,
             &mut bin,
             &pos,
+            &t.mesh.uvs,
             &|_| [(joint, 1.0), (0, 0.0)],
             &t.mesh.triangles,
-            leaf_mat,
+            mat,
         );
         primitives.push(prim);
     }
@@ -358,6 +667,33 @@ pub fn write_glb(world: &World, rec: &GltfRecorder, path: &Path) -> Result<(), E
         T::Vec3,
         Some(B::ArrayBuffer),
         Some(mm),
+    );
+    let nor_acc = bin.accessor(
+        &mut root,
+        &f32s(normals.iter().flatten().copied()),
+        n,
+        C::F32,
+        T::Vec3,
+        Some(B::ArrayBuffer),
+        None,
+    );
+    let tan_acc = bin.accessor(
+        &mut root,
+        &f32s(tangents.iter().flatten().copied()),
+        n,
+        C::F32,
+        T::Vec4,
+        Some(B::ArrayBuffer),
+        None,
+    );
+    let uv_acc = bin.accessor(
+        &mut root,
+        &f32s(uvs.iter().flatten().copied()),
+        n,
+        C::F32,
+        T::Vec2,
+        Some(B::ArrayBuffer),
+        None,
     );
     let joint_bytes: Vec<u8> = joints
         .iter()
@@ -383,12 +719,13 @@ pub fn write_glb(world: &World, rec: &GltfRecorder, path: &Path) -> Result<(), E
         None,
     );
     for p in &mut primitives {
-        p.attributes
-            .insert(Valid(json::mesh::Semantic::Positions), pos_acc);
-        p.attributes
-            .insert(Valid(json::mesh::Semantic::Joints(0)), joint_acc);
-        p.attributes
-            .insert(Valid(json::mesh::Semantic::Weights(0)), weight_acc);
+        use json::mesh::Semantic as S;
+        p.attributes.insert(Valid(S::Positions), pos_acc);
+        p.attributes.insert(Valid(S::Normals), nor_acc);
+        p.attributes.insert(Valid(S::Tangents), tan_acc);
+        p.attributes.insert(Valid(S::TexCoords(0)), uv_acc);
+        p.attributes.insert(Valid(S::Joints(0)), joint_acc);
+        p.attributes.insert(Valid(S::Weights(0)), weight_acc);
     }
     let mesh = root.push(json::Mesh {
         extensions: None,
@@ -419,6 +756,16 @@ pub fn write_glb(world: &World, rec: &GltfRecorder, path: &Path) -> Result<(), E
             Some(B::ArrayBuffer),
             Some(mm),
         );
+        // A unit sphere's normals are its points.
+        let sn_acc = bin.accessor(
+            &mut root,
+            &f32s(sp.iter().flatten().copied()),
+            sp.len(),
+            C::F32,
+            T::Vec3,
+            Some(B::ArrayBuffer),
+            None,
+        );
         let idx: Vec<u8> = st.iter().flat_map(|i| i.to_le_bytes()).collect();
         let st_acc = bin.accessor(
             &mut root,
@@ -431,6 +778,7 @@ pub fn write_glb(world: &World, rec: &GltfRecorder, path: &Path) -> Result<(), E
         );
         let mut attributes = BTreeMap::new();
         attributes.insert(Valid(json::mesh::Semantic::Positions), sp_acc);
+        attributes.insert(Valid(json::mesh::Semantic::Normals), sn_acc);
         let drop_mesh = root.push(json::Mesh {
             extensions: None,
             extras: Default::default(),
@@ -458,12 +806,12 @@ pub fn write_glb(world: &World, rec: &GltfRecorder, path: &Path) -> Result<(), E
 
     // The animation: translation and rotation of every joint, translation
     // and scale of every drop node, one key per recorded frame.
-    let frames = rec.frames();
+    let frames = rec.len();
     let mut channels = Vec::new();
     let mut samplers = Vec::new();
     if frames > 0 {
         let t0 = rec.times[0];
-        let times: Vec<f32> = rec.times.iter().map(|t| t - t0).collect();
+        let times: Vec<f32> = rec.times.iter().map(|t| (t - t0) as f32).collect();
         let tmm = (
             serde_json::json!([times[0]]),
             serde_json::json!([times[frames - 1]]),
@@ -501,8 +849,16 @@ pub fn write_glb(world: &World, rec: &GltfRecorder, path: &Path) -> Result<(), E
             };
         use json::animation::Property as P;
         for (j, node) in joint_nodes.iter().enumerate() {
-            let tr: Vec<f32> = rec.joints.iter().flat_map(|f| f[j].0).collect();
-            let ro: Vec<f32> = rec.joints.iter().flat_map(|f| f[j].1).collect();
+            let tr: Vec<f32> = rec
+                .joints
+                .iter()
+                .flat_map(|f| to_gltf(f[j].origin))
+                .collect();
+            let ro: Vec<f32> = rec
+                .joints
+                .iter()
+                .flat_map(|f| rot_to_gltf(f[j].rotation))
+                .collect();
             channel(&mut root, &mut bin, *node, P::Translation, tr, T::Vec3);
             channel(&mut root, &mut bin, *node, P::Rotation, ro, T::Vec4);
         }
@@ -510,12 +866,12 @@ pub fn write_glb(world: &World, rec: &GltfRecorder, path: &Path) -> Result<(), E
             let tr: Vec<f32> = rec
                 .drops
                 .iter()
-                .flat_map(|f| f.get(i).map_or([0.0; 3], |d| d.0))
+                .flat_map(|f| f.get(i).map_or([0.0; 3], |d| to_gltf(d.centre)))
                 .collect();
             let sc: Vec<f32> = rec
                 .drops
                 .iter()
-                .flat_map(|f| f.get(i).map_or([0.0; 3], |d| [d.1; 3]))
+                .flat_map(|f| f.get(i).map_or([0.0; 3], |d| [d.radius as f32; 3]))
                 .collect();
             channel(&mut root, &mut bin, *node, P::Translation, tr, T::Vec3);
             channel(&mut root, &mut bin, *node, P::Scale, sc, T::Vec3);
@@ -535,15 +891,33 @@ pub fn write_glb(world: &World, rec: &GltfRecorder, path: &Path) -> Result<(), E
         children: Some(joint_nodes),
         ..Default::default()
     });
-    let mut scene_nodes = vec![joints_root, skinned];
+    let camera = camera_node(&mut root, world);
+    let lights = light_nodes(&mut root, world);
+    let mut scene_nodes = vec![joints_root, skinned, camera];
+    scene_nodes.extend(lights);
     scene_nodes.extend(water_nodes);
+    let extras = serde_json::value::to_raw_value(&serde_json::json!({
+        "frame_rate": world.scene.simulation.frame_rate,
+        "up": "rainbough is z up; this file is y up",
+    }))
+    .expect("extras serialise");
     let scene = root.push(json::Scene {
         extensions: None,
-        extras: Default::default(),
+        extras: Some(extras),
         name: Some(world.scene.name.clone()),
         nodes: scene_nodes,
     });
     root.scene = Some(scene);
+    root.extensions_used = [
+        "KHR_lights_punctual",
+        "KHR_materials_ior",
+        "KHR_materials_transmission",
+        "KHR_materials_volume",
+    ]
+    .iter()
+    .filter(|e| **e != "KHR_lights_punctual" || !world.scene.lights.is_empty())
+    .map(|e| (*e).to_string())
+    .collect();
     while bin.bytes.len() % 4 != 0 {
         bin.bytes.push(0);
     }

@@ -1,8 +1,12 @@
-//! Writing results: deformed meshes as OBJ, summaries as JSON. Every file
-//! is written under a temporary name and renamed, so an interrupted run
-//! leaves only complete files.
+//! Writing results: deformed meshes as OBJ, summaries as JSON, the
+//! animation for other tools as glTF ([`gltf`]) and USD ([`usd`]), both
+//! from one [`recording::Recording`]. Every file is written under a
+//! temporary name and renamed, so an interrupted run leaves only complete
+//! files.
 
 pub mod gltf;
+pub mod recording;
+pub mod usd;
 
 use std::io::Write;
 use std::path::{Path, PathBuf};

@@ -2,7 +2,8 @@
 //! meshes per frame (`frames/frame_NNNNN.obj`), POV-Ray scenes per frame
 //! (`pov/`, on request), `summary.json` (deterministic: the same scene and
 //! seed give the same bytes), `timings.json` (wall-clock stage timings,
-//! which are not) and the plots (`plots/*.svg`, [`plot`]).
+//! which are not), the plots (`plots/*.svg`, [`plot`]) and the animation
+//! for other tools: `anim.glb` and `anim.usda` with its `textures/`.
 
 pub mod plot;
 
@@ -20,6 +21,12 @@ use crate::world::{StageTimings, World, WorldCounts, WorldError};
 /// A node slower than this counts as at rest, m/s: it moves 3 um in a
 /// frame at 30 frames per second, far below what a frame can show.
 pub const REST_SPEED: f64 = 1e-4;
+
+/// The glTF file a run writes.
+pub const GLTF_FILE: &str = "anim.glb";
+
+/// The USD file a run writes.
+pub const USD_FILE: &str = "anim.usda";
 
 /// Errors of a run.
 #[derive(Debug, thiserror::Error)]
@@ -51,6 +58,11 @@ pub struct RunOptions {
     pub pov: bool,
     /// Write the animation as binary glTF (`anim.glb`).
     pub gltf: bool,
+    /// Give the glTF's leaves the last frame's wet look
+    /// (`output.gltf_wet_textures`).
+    pub gltf_wet_textures: bool,
+    /// Write the animation as USD text (`anim.usda` and `textures/`).
+    pub usd: bool,
     /// Render every frame with the preview renderer into
     /// `frames/frame_NNNNN.png`, at this width and height.
     pub preview: Option<(u32, u32)>,
@@ -127,6 +139,10 @@ pub struct RunSummary {
     pub settled_at_s: Option<f64>,
     /// Per frame.
     pub history: Vec<FrameRecord>,
+    /// The interchange files the run wrote into its folder (`anim.glb`,
+    /// `anim.usda`), as the scene's `[output]` asked.
+    #[serde(default)]
+    pub interchange: Vec<String>,
 }
 
 /// What `timings.json` holds.
@@ -247,6 +263,7 @@ impl RunRecorder {
             rest_speed_m_s: REST_SPEED,
             settled_at_s,
             history,
+            interchange: Vec::new(),
         }
     }
 }
@@ -327,9 +344,10 @@ pub fn run_with(
         // Frame 0: the rest pose before the first step.
         crate::render::pov::write_frame(world, &options.out_dir.join("pov"))?;
     }
-    let mut gltf = crate::export::gltf::GltfRecorder::default();
-    if options.gltf {
-        gltf.record(world);
+    let animate = options.gltf || options.usd;
+    let mut animation = crate::export::recording::Recording::new(options.usd);
+    if animate {
+        animation.record(world);
     }
     let mut preview_wall = 0.0;
     let mut previewed = 0u64;
@@ -358,8 +376,8 @@ pub fn run_with(
         if options.pov {
             crate::render::pov::write_frame(world, &options.out_dir.join("pov"))?;
         }
-        if options.gltf {
-            gltf.record(world);
+        if animate {
+            animation.record(world);
         }
         preview(world)?;
         if options.obj_every > 0 && world.frame % options.obj_every as u64 == 0 {
@@ -368,7 +386,13 @@ pub fn run_with(
         }
         progress(world.frame, total);
     }
-    let summary = recorder.into_summary(world);
+    let mut summary = recorder.into_summary(world);
+    if options.gltf {
+        summary.interchange.push(GLTF_FILE.into());
+    }
+    if options.usd {
+        summary.interchange.push(USD_FILE.into());
+    }
     let timings = RunTimings {
         wall_s: start.elapsed().as_secs_f64(),
         stages: world.timings,
@@ -382,7 +406,15 @@ pub fn run_with(
     write_atomic(&options.out_dir.join("timings.json"), json.as_bytes())?;
     plot::write_plots(&summary, &options.out_dir.join("plots"))?;
     if options.gltf {
-        crate::export::gltf::write_glb(world, &gltf, &options.out_dir.join("anim.glb"))?;
+        crate::export::gltf::write_glb(
+            world,
+            &animation,
+            options.gltf_wet_textures,
+            &options.out_dir.join(GLTF_FILE),
+        )?;
+    }
+    if options.usd {
+        crate::export::usd::write_usda(world, &animation, &options.out_dir, USD_FILE)?;
     }
     Ok((summary, timings))
 }

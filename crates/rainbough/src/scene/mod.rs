@@ -341,6 +341,17 @@ pub struct OutputSection {
     /// Write the deformed meshes as OBJ every this many frames; 0 never
     /// (default: 1).
     pub obj_every: usize,
+    /// Write the animation as binary glTF, `anim.glb` (default: true).
+    pub gltf: bool,
+    /// Give each leaf of `anim.glb` the wet look of the last frame: its
+    /// own colour texture, the dry colour blended toward the wet one where
+    /// water has been. glTF cannot animate a texture, so the look is the
+    /// run's end for every frame (default: false, every leaf of a kind
+    /// shares the dry texture).
+    pub gltf_wet_textures: bool,
+    /// USD export of the animation: "ascii" writes `anim.usda` and its
+    /// textures into `textures/`, "off" nothing (default: "ascii").
+    pub usd: UsdFormat,
 }
 
 impl Default for OutputSection {
@@ -348,7 +359,41 @@ impl Default for OutputSection {
         Self {
             dir: PathBuf::from("out"),
             obj_every: 1,
+            gltf: true,
+            gltf_wet_textures: false,
+            usd: UsdFormat::Ascii,
         }
+    }
+}
+
+/// How the run writes USD.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum UsdFormat {
+    /// USD's text format, `anim.usda` (default).
+    #[default]
+    Ascii,
+    /// No USD file.
+    Off,
+}
+
+impl UsdFormat {
+    /// Every format, in the order the docs list them.
+    pub const ALL: [Self; 2] = [Self::Ascii, Self::Off];
+
+    /// The name in scene files.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Ascii => "ascii",
+            Self::Off => "off",
+        }
+    }
+
+    /// The format of a name, if it is one.
+    #[must_use]
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|f| f.name() == name)
     }
 }
 
