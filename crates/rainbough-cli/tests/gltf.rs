@@ -66,11 +66,12 @@ fn anim_glb_passes_the_khronos_validator() {
     );
     let v: serde_json::Value = serde_json::from_str(report.trim()).unwrap();
     assert_eq!(v["errors"], 0);
+    assert_eq!(v["warnings"], 0);
     let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
-fn blender_imports_anim_glb_with_its_joints_and_animation() {
+fn blender_imports_anim_glb_with_its_joints_animation_and_look() {
     if Command::new("blender").arg("--version").output().is_err() {
         missing("blender");
         return;
@@ -110,5 +111,36 @@ fn blender_imports_anim_glb_with_its_joints_and_animation() {
         .expect("an action for the skeleton");
     let length = (skeleton[1][1].as_f64().unwrap() - skeleton[1][0].as_f64().unwrap()) / fps;
     assert!((length - 1.0).abs() < 1.5 / fps, "{length} s");
+    // Textured leaves: colour and normal images, the outline's alpha wired
+    // to the shader and cut (alphaMode MASK imports as CLIP).
+    let materials = v["materials"].as_object().unwrap();
+    let leaf = &materials["leaf_kind_0"];
+    assert_eq!(leaf["blend_method"], "CLIP", "{leaf}");
+    assert_eq!(leaf["alpha_linked"], true, "{leaf}");
+    assert_eq!(leaf["normal_map"], true, "{leaf}");
+    assert_eq!(leaf["images"].as_array().unwrap().len(), 2, "{leaf}");
+    // Glass-like water: fully transmissive, ior 1.33.
+    let water = &materials["water"];
+    assert_eq!(water["transmission"].as_f64().unwrap(), 1.0, "{water}");
+    assert!(
+        (water["ior"].as_f64().unwrap() - 1.33).abs() < 1e-6,
+        "{water}"
+    );
+    // The scene's camera: 40 degrees across at 4:3 is 30.5 degrees up.
+    let cameras = v["cameras"].as_array().unwrap();
+    assert_eq!(cameras.len(), 1, "{cameras:?}");
+    let yfov = 2.0 * (20f64.to_radians().tan() * 600.0 / 800.0).atan();
+    assert!(
+        (cameras[0][2].as_f64().unwrap() - yfov).abs() < 1e-4,
+        "{cameras:?}"
+    );
+    // The scene's light, and the frame rate for the user to set.
+    let lights = v["lights"].as_array().unwrap();
+    assert_eq!(lights.len(), 1, "{lights:?}");
+    assert_eq!(lights[0][1], "SUN");
+    assert_eq!(v["extras"]["frame_rate"], 30.0);
+    // Drops are nodes of one mesh: the branch and the drop are the only
+    // mesh data, however many drop objects there are.
+    assert_eq!(v["mesh_data"], 2);
     let _ = std::fs::remove_dir_all(&dir);
 }
