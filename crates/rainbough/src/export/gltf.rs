@@ -73,6 +73,15 @@ fn rot_to_gltf(r: DQuat) -> [f32; 4] {
     [q.x as f32, q.y as f32, q.z as f32, q.w as f32]
 }
 
+/// The rotation of a camera or light node whose rainbough rotation is `r`:
+/// unlike a joint, whose local frame is its own, a glTF camera or light
+/// looks down its local -z with its local y up, so only the world side
+/// turns.
+fn look_to_gltf(r: DQuat) -> [f32; 4] {
+    let q = (basis() * r).normalize();
+    [q.x as f32, q.y as f32, q.z as f32, q.w as f32]
+}
+
 /// The rotation of a camera (or a light) at `eye` looking at `target`,
 /// z up: its local -z toward the target and its local y up, as glTF and
 /// USD cameras look (rainbough axes).
@@ -356,7 +365,7 @@ fn camera_node(root: &mut json::Root, world: &World) -> json::Index<json::Node> 
         name: Some("camera".into()),
         camera: Some(camera),
         translation: Some(to_gltf(eye)),
-        rotation: Some(json::scene::UnitQuaternion(rot_to_gltf(look_rotation(
+        rotation: Some(json::scene::UnitQuaternion(look_to_gltf(look_rotation(
             eye, look,
         )))),
         ..Default::default()
@@ -386,7 +395,7 @@ fn light_nodes(root: &mut json::Root, world: &World) -> Vec<json::Index<json::No
         nodes.push(root.push(json::Node {
             name: Some(format!("light_{i}")),
             translation: Some(to_gltf(p)),
-            rotation: Some(json::scene::UnitQuaternion(rot_to_gltf(look_rotation(
+            rotation: Some(json::scene::UnitQuaternion(look_to_gltf(look_rotation(
                 p, look,
             )))),
             extensions: Some(json::extensions::scene::Node {
