@@ -330,7 +330,6 @@ fn water_material(root: &mut json::Root) -> json::Index<json::Material> {
                 attenuation_color: ext::AttenuationColor::default(),
                 extras: Default::default(),
             }),
-            ..Default::default()
         }),
         ..Default::default()
     })
@@ -402,7 +401,6 @@ fn light_nodes(root: &mut json::Root, world: &World) -> Vec<json::Index<json::No
                 khr_lights_punctual: Some(punctual::KhrLightsPunctual {
                     light: json::Index::new(i as u32),
                 }),
-                ..Default::default()
             }),
             ..Default::default()
         }));
