@@ -59,7 +59,11 @@ def test_thirty_frames_give_the_command_lines_ledger_and_tips_bit_for_bit(cli_ru
 
 def test_every_frame_and_the_whole_summary_match(cli_run, stepped):
     summary = stepped.summary()
-    assert summary == cli_run
+    # A stepped world writes no interchange files; the command line names
+    # the two it wrote.
+    assert summary.pop("interchange") == []
+    assert cli_run["interchange"] == ["anim.glb", "anim.usda"]
+    assert summary == {k: v for k, v in cli_run.items() if k != "interchange"}
     for ours, theirs in zip(summary["history"], cli_run["history"]):
         assert [bits(x) for x in ours["leaf_tip_displacement"]] == [
             bits(x) for x in theirs["leaf_tip_displacement"]
