@@ -8,7 +8,7 @@ use glam::DVec3;
 
 use crate::rod::RodError;
 use crate::water::{DropState, surface};
-use crate::world::{World, WorldError};
+use crate::world::{LeafId, World, WorldError};
 
 /// A drop on a leaf, in world coordinates.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -30,7 +30,10 @@ impl World {
     /// in those shares, so the leaf's momentum changes by exactly
     /// `impulse`.
     pub fn poke(&mut self, leaf: usize, impulse: DVec3) -> Result<(), WorldError> {
-        let Some(l) = self.leaves.get(leaf) else {
+        let Some(l) = u32::try_from(leaf)
+            .ok()
+            .and_then(|id| self.leaves.get(LeafId(id)))
+        else {
             return Err(WorldError::Rod(RodError::NoSuch {
                 kind: "leaf",
                 index: u32::try_from(leaf).unwrap_or(u32::MAX),
@@ -46,17 +49,18 @@ impl World {
     #[must_use]
     pub fn leaf_drops(&self) -> Vec<LeafDropView> {
         let mut out = Vec::new();
-        for (k, water) in self.water.iter().enumerate() {
+        for id in self.leaves.ids() {
+            let water = self.leaves.water(id);
             if water.drops.is_empty() {
                 continue;
             }
-            let leaf = &self.leaves[k];
+            let leaf = &self.leaves[id];
             let template = &self.templates[leaf.template];
             let frame = leaf.frame(&self.rods);
             for d in &water.drops {
                 let (point, ..) = surface(template, d.position);
                 out.push(LeafDropView {
-                    leaf: k,
+                    leaf: id.index(),
                     position: frame.transform_point(point),
                     volume: d.volume,
                     state: d.state,
@@ -77,7 +81,7 @@ mod tests {
         let scene = builtin("single-leaf").unwrap();
         let mut world = World::build(&scene, "single-leaf").unwrap();
         let momentum = |w: &World| -> DVec3 {
-            let n = w.leaves[0].nodes;
+            let n = w.leaves[LeafId(0)].nodes;
             n.iter()
                 .map(|id| {
                     let i = id.0 as usize;

@@ -80,6 +80,6 @@ fn the_default_scene_in_the_rain_matches_its_golden_image() {
     for _ in 0..15 {
         world.step_frame().unwrap();
     }
-    assert!(world.water.iter().any(|w| !w.drops.is_empty()));
+    assert!(world.leaves.waters().iter().any(|w| !w.drops.is_empty()));
     compare("default-rain-0.5s", &render_frame(&world, 200, 150));
 }

@@ -13,7 +13,7 @@ use rainbough::rod::Frame;
 use rainbough::scene::builtin::builtin;
 use rainbough::scene::{ImpactModel, Scene};
 use rainbough::water::WATER_DENSITY;
-use rainbough::world::World;
+use rainbough::world::{LeafId, World};
 use rand::{RngExt, SeedableRng};
 
 fn dry(name: &str) -> Scene {
@@ -176,7 +176,7 @@ fn falling_drops_all_land_on_a_leaf_in_their_path() {
     scene.simulation.steps_per_frame = 1;
     scene.model.drag = Some(rainbough::rain::DragModel::None);
     let world = World::build(&scene, "single-leaf").unwrap();
-    let leaf = &world.leaves[0];
+    let leaf = &world.leaves[LeafId(0)];
     let frame = leaf.frame(&world.rods);
     let template = &world.templates[0];
     let mut rng = rand_pcg::Pcg64::seed_from_u64(3);
@@ -215,7 +215,7 @@ fn drop_on_the_tip(model: ImpactModel) -> (Scene, f64) {
     let mut scene = dry("single-leaf");
     scene.model.impact = Some(model);
     let world = World::build(&scene, "single-leaf").unwrap();
-    let leaf = &world.leaves[0];
+    let leaf = &world.leaves[LeafId(0)];
     let p = &world.templates[0].params;
     let near_tip = leaf
         .rest_frame
@@ -287,7 +287,7 @@ fn a_physical_impact_hands_over_the_drops_momentum() {
     // momentum changes by that, to rounding.
     let (scene, _) = drop_on_the_tip(ImpactModel::Physical);
     let mut world = World::build(&scene, "single-leaf").unwrap();
-    let leaf = world.leaves[0].clone();
+    let leaf = world.leaves[LeafId(0)].clone();
     let mut nodes = leaf.nodes.to_vec();
     nodes.extend(world.rods.ring_nodes(leaf.ring).unwrap());
     let patch = RigidPatch::new(&world.rods, &nodes).unwrap().unwrap();

@@ -11,7 +11,7 @@ use rainbough::scene::{RetentionModel, Scene};
 use rainbough::water::WATER_DENSITY;
 use rainbough::water::drop::furmidge_retention;
 use rainbough::water::{DropState, LeafDrop, LeafMotion, LeafWater, Release, WaterParams};
-use rainbough::world::World;
+use rainbough::world::{LeafId, World};
 
 const G: f64 = 9.81;
 
@@ -356,7 +356,7 @@ fn the_leaf_springs_back_when_its_hanging_drop_lets_go() {
     }
     let unloaded = world.leaf_apices()[0].z;
     let l = world.templates[0].params.length;
-    world.water[0].drops.push(LeafDrop {
+    world.leaves.water_mut(LeafId(0)).drops.push(LeafDrop {
         position: DVec2::new(0.995 * l, 0.0),
         velocity: DVec2::ZERO,
         volume: 30e-9,
@@ -370,7 +370,7 @@ fn the_leaf_springs_back_when_its_hanging_drop_lets_go() {
     let loaded = world.leaf_apices()[0].z;
     let dt = world.frame_dt() / scene.simulation.steps_per_frame as f64;
     while world.events.drips == 0 && world.time() < 15.0 {
-        if let Some(d) = world.water[0].drops.first_mut() {
+        if let Some(d) = world.leaves.water_mut(LeafId(0)).drops.first_mut() {
             d.volume += 0.02e-9;
         }
         world.step(dt).unwrap();
@@ -493,9 +493,9 @@ fn maps_kept_up_to_date_match_maps_built_from_scratch() {
             continue;
         }
         let now = world.time();
-        for (k, maps) in world.maps.iter().enumerate() {
-            let water = &world.water[k];
-            let template = &world.templates[world.leaves[k].template];
+        for (k, maps) in world.leaves.all_maps().iter().enumerate() {
+            let water = &world.leaves.waters()[k];
+            let template = &world.templates[world.leaves[LeafId::new(k)].template];
             let n = template.params.resolution;
             let (h, normals) = water.height_map(template, &world.scene.water);
             for j in 0..n {

@@ -186,7 +186,7 @@ pub fn frame_rate(
         rod_substeps_per_frame: per((world.rod_substeps - substeps0) as f64),
         rod_dt: frame / per((world.rod_substeps - substeps0) as f64).max(1.0),
         impacts_per_frame: per((world.events.impacts - impacts0) as f64),
-        drops_on_leaves: world.water.iter().map(|w| w.drops.len()).sum(),
+        drops_on_leaves: world.leaves.drop_count(),
     })
 }
 

@@ -85,7 +85,7 @@ impl GltfRecorder {
         for (k, leaf) in world.leaves.iter().enumerate() {
             let template = &world.templates[leaf.template];
             let f = leaf.frame(&world.rods);
-            for d in &world.water[k].drops {
+            for d in &world.leaves.waters()[k].drops {
                 let (p, _, _, n) = crate::water::surface(template, d.position);
                 let r = (3.0 * d.volume / (4.0 * std::f64::consts::PI)).cbrt();
                 // The sphere's centre sits a little above the leaf, as a

@@ -16,7 +16,7 @@ use wgpu::util::DeviceExt;
 
 use super::pov::{leaf_texture, leaf_water_mesh};
 use super::preview::{Camera, lighting};
-use crate::world::World;
+use crate::world::{LeafId, World};
 
 /// Why the GPU renderer cannot start.
 #[derive(Debug, thiserror::Error)]
@@ -484,7 +484,7 @@ impl GpuPreview {
                     &template.textures.dry,
                 ));
             }
-            let lw = &world.water[k];
+            let lw = world.leaves.water(LeafId::new(k));
             let group = (lw.is_wet()).then(|| {
                 Self::group_of(
                     &self.device,
@@ -498,7 +498,7 @@ impl GpuPreview {
         }
         let mut water = Mesh::default();
         for k in 0..world.leaves.len() {
-            if world.water[k].drops.is_empty() {
+            if world.leaves.water(LeafId::new(k)).drops.is_empty() {
                 continue;
             }
             let (pts, tris) = leaf_water_mesh(world, k);

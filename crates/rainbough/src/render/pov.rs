@@ -20,7 +20,7 @@ use image::{Rgba, RgbaImage};
 use crate::export::{ExportError, write_atomic};
 use crate::water::drop::sphere_radius;
 use crate::water::{DropState, surface};
-use crate::world::World;
+use crate::world::{LeafId, World};
 
 /// How hard POV-Ray works.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -202,9 +202,10 @@ fn camera(world: &World) -> String {
 /// drop and tail sub-drop, a sphere of each hanging drop.
 #[must_use]
 pub fn leaf_water_mesh(world: &World, k: usize) -> (Vec<DVec3>, Vec<[u32; 3]>) {
-    let leaf = &world.leaves[k];
+    let id = LeafId::new(k);
+    let leaf = &world.leaves[id];
     let template = &world.templates[leaf.template];
-    let lw = &world.water[k];
+    let lw = world.leaves.water(id);
     let water = &world.scene.water;
     let theta = water.theta();
     let f = leaf.frame(&world.rods);
@@ -247,7 +248,8 @@ pub fn write_frame(world: &World, dir: &Path) -> Result<PathBuf, ExportError> {
     );
     // Photons: spacing below the smallest drop radius on the leaves.
     let smallest = world
-        .water
+        .leaves
+        .waters()
         .iter()
         .flat_map(|w| w.drops.iter())
         .map(|d| sphere_radius(d.volume, theta) * theta.sin())
@@ -304,7 +306,7 @@ pub fn write_frame(world: &World, dir: &Path) -> Result<PathBuf, ExportError> {
     let mut leaf_pos = Vec::new();
     for (k, leaf) in world.leaves.iter().enumerate() {
         let template = &world.templates[leaf.template];
-        let lw = &world.water[k];
+        let lw = world.leaves.water(LeafId::new(k));
         let name = if lw.is_wet() {
             let name = format!("leaf_{k}_{frame:05}.png");
             let png = leaf_texture(world, k);
@@ -369,10 +371,11 @@ pub fn write_frame(world: &World, dir: &Path) -> Result<PathBuf, ExportError> {
 /// alpha, read from the leaf's maps ([`World::update_maps`]).
 #[must_use]
 pub fn leaf_texture(world: &World, k: usize) -> RgbaImage {
-    let template = &world.templates[world.leaves[k].template];
+    let id = LeafId::new(k);
+    let template = &world.templates[world.leaves[id].template];
     let tex = &template.textures;
     let n = tex.resolution();
-    let maps = &world.maps[k];
+    let maps = world.leaves.maps(id);
     let mut img = RgbaImage::new(n as u32, n as u32);
     for j in 0..n {
         for i in 0..n {

@@ -11,7 +11,7 @@ use glam::DVec3;
 use image::{Rgb, RgbImage, RgbaImage};
 
 use super::pov::{camera_pose, leaf_texture, leaf_water_mesh};
-use crate::world::World;
+use crate::world::{LeafId, World};
 
 /// The scene's camera as both preview renderers use it.
 pub(crate) struct Camera {
@@ -266,7 +266,7 @@ pub fn render_frame(world: &World, width: u32, height: u32) -> RgbImage {
     world.deformed_bark(&mut bark, &mut foliage);
     let textures: Vec<Option<RgbaImage>> = (0..world.leaves.len())
         .map(|k| {
-            let lw = &world.water[k];
+            let lw = world.leaves.water(LeafId::new(k));
             (lw.is_wet()).then(|| leaf_texture(world, k))
         })
         .collect();
@@ -334,7 +334,7 @@ pub fn render_frame(world: &World, width: u32, height: u32) -> RgbImage {
     }
     // Water on the leaves, then the falling rain.
     for k in 0..world.leaves.len() {
-        if world.water[k].drops.is_empty() {
+        if world.leaves.water(LeafId::new(k)).drops.is_empty() {
             continue;
         }
         let (pts, tris) = leaf_water_mesh(world, k);

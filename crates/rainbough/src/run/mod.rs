@@ -185,7 +185,7 @@ impl RunRecorder {
             max_speed: world.max_speed(),
             leaf_tip_displacement: self.leaf_tip_displacement(world),
             drops_in_air: world.rain.drops.len(),
-            drops_on_leaves: world.water.iter().map(|w| w.drops.len()).sum(),
+            drops_on_leaves: world.leaves.drop_count(),
             ledger: world.ledger,
         });
     }
@@ -231,9 +231,10 @@ impl RunRecorder {
             events: world.events,
             largest_hanging_mass_kg: world.largest_hanging_mass,
             leaf_water: world
-                .water
+                .leaves
+                .waters()
                 .iter()
-                .zip(&world.caught)
+                .zip(world.leaves.caught_counts())
                 .map(|(w, c)| LeafWaterRecord {
                     caught: *c,
                     drops: w.drops.len(),

@@ -16,8 +16,9 @@
 //! drop and its shape in [`mod@drop`], landing and merging in `merge.rs`,
 //! running in `flow.rs`, hanging, dripping and shedding in `hang.rs`, wet
 //! traces in `wet.rs`, caps and tails on the grid in `caps.rs`, the forces
-//! on the leaf in `forces.rs`, and the maps kept up to date for rendering
-//! in [`maps`].
+//! on the leaf in `forces.rs`, what the drops feel of the leaf's motion
+//! and where a released drop starts in `motion.rs`, and the maps kept up
+//! to date for rendering in [`maps`].
 
 mod caps;
 pub mod drop;
@@ -26,6 +27,7 @@ mod forces;
 mod hang;
 pub mod maps;
 mod merge;
+mod motion;
 mod params;
 mod wet;
 
@@ -38,6 +40,7 @@ pub use drop::{DropState, LeafDrop};
 pub use flow::StepCounts;
 pub use forces::LeafMotion;
 pub use hang::{Release, Released};
+pub use motion::{LeafMotionFilter, RELEASE_CLEARANCE, release_point};
 pub use params::{PressureModel, RetentionModel, WaterParamError, WaterParams};
 use wet::TraceTile;
 
