@@ -17,6 +17,7 @@ use std::process::ExitCode;
 
 use args::{BenchCommand, Cli, Command};
 use clap::Parser;
+use rainbough::error::ErrorClass;
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
@@ -64,11 +65,11 @@ fn bad_input(message: impl Into<String>) -> anyhow::Error {
     anyhow::Error::new(BadInput(message.into()))
 }
 
-/// 2 if anything in the chain is bad input (the library says which of its
-/// errors are), else 1.
+/// 2 if anything in the chain is bad input (the command line's own, or
+/// what the library classes so), else 1.
 fn exit_code(error: &anyhow::Error) -> u8 {
-    let bad = error
-        .chain()
-        .any(|e| e.is::<BadInput>() || rainbough::error::is_bad_input(e));
-    if bad { 2 } else { 1 }
+    if error.chain().any(|e| e.is::<BadInput>()) {
+        return ErrorClass::BadInput.exit_code();
+    }
+    ErrorClass::of_chain(error.chain()).exit_code()
 }

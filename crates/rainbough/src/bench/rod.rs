@@ -18,6 +18,7 @@
 //! [`STATIC_DAMPING_RATIO`] (it changes the way to rest, not the rest).
 //! Only the integration loop is timed.
 
+use crate::error::ParamError;
 use std::f64::consts::PI;
 use std::time::Instant;
 
@@ -231,11 +232,11 @@ fn parabolic_peak(w0: f64, w1: f64, w2: f64) -> f64 {
 /// Builds the cantilever rod system of a configuration.
 pub fn build_cantilever(cfg: &CantileverConfig) -> Result<(RodSystem, RingId), RodError> {
     if !(2..=100_000).contains(&cfg.elements) {
-        return Err(RodError::InvalidParameter {
-            field: "elements",
-            value: cfg.elements as f64,
-            expected: "2 to 100000",
-        });
+        return Err(RodError::InvalidParameter(ParamError::new(
+            "elements",
+            cfg.elements as f64,
+            "2 to 100000",
+        )));
     }
     for (field, v) in [
         ("sim_time", cfg.sim_time),
@@ -246,11 +247,11 @@ pub fn build_cantilever(cfg: &CantileverConfig) -> Result<(RodSystem, RingId), R
         crate::rod::material::positive(field, v)?;
     }
     if cfg.sim_time / cfg.dt > MAX_BENCH_STEPS {
-        return Err(RodError::InvalidParameter {
-            field: "sim_time",
-            value: cfg.sim_time,
-            expected: "at most 1e8 steps of dt",
-        });
+        return Err(RodError::InvalidParameter(ParamError::new(
+            "sim_time",
+            cfg.sim_time,
+            "at most 1e8 steps of dt",
+        )));
     }
     let gravity = match cfg.mode {
         CantileverMode::Sag => DVec3::new(0.0, 0.0, -cfg.gravity),
@@ -365,11 +366,11 @@ pub fn run_cantilever(cfg: &CantileverConfig) -> Result<CantileverResult, RodErr
         CantileverMode::Twist => twist_angle(&sys, tip)?,
         CantileverMode::Freq => {
             if crossings.len() < 2 {
-                return Err(RodError::InvalidParameter {
-                    field: "sim_time",
-                    value: cfg.sim_time,
-                    expected: "long enough for two periods of the first mode",
-                });
+                return Err(RodError::InvalidParameter(ParamError::new(
+                    "sim_time",
+                    cfg.sim_time,
+                    "long enough for two periods of the first mode",
+                )));
             }
             (crossings.len() - 1) as f64 / (crossings[crossings.len() - 1] - crossings[0])
         }

@@ -22,6 +22,7 @@
 
 mod texture;
 
+use crate::error::{ParamError, check, positive};
 use std::path::{Path, PathBuf};
 
 use glam::{DMat3, DQuat, DVec3};
@@ -159,15 +160,8 @@ impl Default for LeafParams {
 #[derive(Debug, thiserror::Error)]
 pub enum LeafError {
     /// A parameter is out of range.
-    #[error("invalid leaf.{field}: {value} (expected {expected})")]
-    InvalidParameter {
-        /// Field.
-        field: &'static str,
-        /// Value.
-        value: f64,
-        /// What is allowed.
-        expected: String,
-    },
+    #[error("invalid leaf.{}: {} (expected {})", .0.field, .0.value, .0.expected)]
+    InvalidParameter(#[from] ParamError),
     /// A texture could not be used.
     #[error(transparent)]
     Texture(#[from] TextureError),
@@ -180,47 +174,36 @@ pub enum LeafError {
 }
 
 impl LeafParams {
-    /// Checks the numbers (files are checked when loaded).
-    pub fn validate(&self) -> Result<(), LeafError> {
-        let bad = |field: &'static str, value: f64, expected: &str| LeafError::InvalidParameter {
-            field,
-            value,
-            expected: expected.to_string(),
-        };
+    /// Checks the numbers (files are checked when loaded); the error's
+    /// field is below the leaf kind.
+    pub fn validate(&self) -> Result<(), ParamError> {
         for (field, v) in [
             ("length", self.length),
             ("width", self.width),
             ("areal_density", self.areal_density),
         ] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(bad(field, v, "a finite number > 0"));
-            }
+            positive(field, v)?;
         }
-        if !(self.fold_deg.is_finite() && self.fold_deg.abs() < 80.0) {
-            return Err(bad(
-                "fold_deg",
-                self.fold_deg,
-                "an angle in (-80, 80) degrees",
-            ));
-        }
-        if !(self.curl.is_finite() && self.curl.abs() * self.length < 3.0) {
-            return Err(bad(
-                "curl",
-                self.curl,
-                "a curvature with |curl| * length < 3",
-            ));
-        }
-        if !(MIN_RESOLUTION..=MAX_RESOLUTION).contains(&self.resolution) {
-            return Err(bad(
-                "resolution",
-                self.resolution as f64,
-                &format!("{MIN_RESOLUTION} to {MAX_RESOLUTION} cells a side"),
-            ));
-        }
+        check(
+            self.fold_deg.is_finite() && self.fold_deg.abs() < 80.0,
+            "fold_deg",
+            self.fold_deg,
+            "an angle in (-80, 80) degrees",
+        )?;
+        check(
+            self.curl.is_finite() && self.curl.abs() * self.length < 3.0,
+            "curl",
+            self.curl,
+            "a curvature with |curl| * length < 3",
+        )?;
+        check(
+            (MIN_RESOLUTION..=MAX_RESOLUTION).contains(&self.resolution),
+            "resolution",
+            self.resolution,
+            format!("{MIN_RESOLUTION} to {MAX_RESOLUTION} cells a side"),
+        )?;
         for (field, v) in [("mesh_rows", self.mesh_rows), ("mesh_cols", self.mesh_cols)] {
-            if !(1..=1024).contains(&v) {
-                return Err(bad(field, v as f64, "1 to 1024"));
-            }
+            check((1..=1024).contains(&v), field, v, "1 to 1024")?;
         }
         Ok(())
     }

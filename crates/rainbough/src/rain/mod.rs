@@ -44,9 +44,7 @@ mod sizes;
 use rand_pcg::Pcg64;
 
 pub use drops::Drops;
-pub use params::{
-    DragModel, DropSizes, RainParamError, RainParams, Schedule, ScriptedDrop, SpawnArea,
-};
+pub use params::{DragModel, DropSizes, RainParams, Schedule, ScriptedDrop, SpawnArea};
 use schedule::Signal;
 pub use sizes::{drop_volume, marshall_palmer_lambda, mean_volume};
 use sizes::{smallest_diameter, typical_diameter};

@@ -1,6 +1,7 @@
 //! The rain's parameters (the scene's `[rain]` table) and its model
 //! choices: schedule, drag, drop sizes, spawn area, scripted drops.
 
+use crate::error::{ParamError, check, non_negative, share};
 use serde::{Deserialize, Serialize};
 
 use super::drag;
@@ -172,181 +173,121 @@ impl Default for RainParams {
     }
 }
 
-/// A field of [`RainParams`] out of range.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("rain.{field} = {value}: expected {expected}")]
-pub struct RainParamError {
-    /// Field, dotted below `rain`.
-    pub field: String,
-    /// The value.
-    pub value: String,
-    /// What is allowed.
-    pub expected: String,
-}
-
 impl RainParams {
-    /// Checks every number.
-    pub fn validate(&self) -> Result<(), RainParamError> {
-        let bad = |field: &str, value: String, expected: &str| RainParamError {
-            field: field.to_string(),
-            value,
-            expected: expected.to_string(),
-        };
-        let nonneg = |field: &str, v: f64| {
-            if v.is_finite() && v >= 0.0 {
-                Ok(())
-            } else {
-                Err(bad(field, v.to_string(), "a finite number >= 0"))
-            }
-        };
-        nonneg("peak_rain_rate_mm_h", self.peak_rain_rate_mm_h)?;
-        if self.peak_rain_rate_mm_h > 1000.0 {
-            return Err(bad(
-                "peak_rain_rate_mm_h",
-                self.peak_rain_rate_mm_h.to_string(),
-                "at most 1000 mm/h (the heaviest rain measured is about 300)",
-            ));
-        }
-        nonneg("peak_drops_per_s", self.peak_drops_per_s)?;
-        if !self.peak_time.is_finite() {
-            return Err(bad(
-                "peak_time",
-                self.peak_time.to_string(),
-                "a finite time",
-            ));
-        }
-        if !(self.spread.is_finite() && self.spread > 0.0) {
-            return Err(bad(
-                "spread",
-                self.spread.to_string(),
-                "a finite time > 0 s (the width of the normal curve)",
-            ));
-        }
-        if !(0.0..=1.0).contains(&self.perturbation) {
-            return Err(bad(
-                "perturbation",
-                self.perturbation.to_string(),
-                "a share in [0, 1]",
-            ));
-        }
-        if !(self.perturbation_period.is_finite() && self.perturbation_period >= 1e-3) {
-            return Err(bad(
-                "perturbation_period",
-                self.perturbation_period.to_string(),
-                "a time >= 0.001 s",
-            ));
-        }
+    /// Checks every number; the error's field is below `rain`.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        non_negative("peak_rain_rate_mm_h", self.peak_rain_rate_mm_h)?;
+        check(
+            self.peak_rain_rate_mm_h <= 1000.0,
+            "peak_rain_rate_mm_h",
+            self.peak_rain_rate_mm_h,
+            "at most 1000 mm/h (the heaviest rain measured is about 300)",
+        )?;
+        non_negative("peak_drops_per_s", self.peak_drops_per_s)?;
+        check(
+            self.peak_time.is_finite(),
+            "peak_time",
+            self.peak_time,
+            "a finite time",
+        )?;
+        check(
+            self.spread.is_finite() && self.spread > 0.0,
+            "spread",
+            self.spread,
+            "a finite time > 0 s (the width of the normal curve)",
+        )?;
+        share("perturbation", self.perturbation)?;
+        check(
+            self.perturbation_period.is_finite() && self.perturbation_period >= 1e-3,
+            "perturbation_period",
+            self.perturbation_period,
+            "a time >= 0.001 s",
+        )?;
         let mm_range = format!(
             "a diameter in [{}, {}] mm",
             drag::MIN_DIAMETER * 1e3,
             drag::MAX_DIAMETER * 1e3
         );
-        let in_range = |v: f64| {
-            v.is_finite() && (drag::MIN_DIAMETER..=drag::MAX_DIAMETER).contains(&(v * 1e-3))
+        let diameter = |field: &str, v: f64| {
+            let ok =
+                v.is_finite() && (drag::MIN_DIAMETER..=drag::MAX_DIAMETER).contains(&(v * 1e-3));
+            check(ok, field, v, mm_range.as_str())
         };
         match self.sizes {
-            DropSizes::Fixed { diameter_mm } => {
-                if !in_range(diameter_mm) {
-                    return Err(bad("sizes.diameter_mm", diameter_mm.to_string(), &mm_range));
-                }
-            }
+            DropSizes::Fixed { diameter_mm } => diameter("sizes.diameter_mm", diameter_mm)?,
             DropSizes::MarshallPalmer { min_mm, max_mm }
             | DropSizes::Uniform { min_mm, max_mm } => {
-                if !in_range(min_mm) {
-                    return Err(bad("sizes.min_mm", min_mm.to_string(), &mm_range));
-                }
-                if !in_range(max_mm) {
-                    return Err(bad("sizes.max_mm", max_mm.to_string(), &mm_range));
-                }
-                if max_mm <= min_mm {
-                    return Err(bad(
-                        "sizes.max_mm",
-                        max_mm.to_string(),
-                        &format!("more than sizes.min_mm = {min_mm}"),
-                    ));
-                }
+                diameter("sizes.min_mm", min_mm)?;
+                diameter("sizes.max_mm", max_mm)?;
+                check(
+                    max_mm > min_mm,
+                    "sizes.max_mm",
+                    max_mm,
+                    format!("more than sizes.min_mm = {min_mm}"),
+                )?;
             }
         }
-        if self.wind.iter().any(|w| !w.is_finite()) {
-            return Err(bad(
-                "wind",
-                format!("{:?}", self.wind),
-                "three finite speeds, m/s",
-            ));
-        }
-        if self.wind.iter().any(|w| w.abs() > 100.0) {
-            return Err(bad(
-                "wind",
-                format!("{:?}", self.wind),
-                "speeds of at most 100 m/s",
-            ));
-        }
-        nonneg("gust", self.gust)?;
-        if !(self.height.is_finite() && self.height > 0.0 && self.height <= 1000.0) {
-            return Err(bad(
-                "height",
-                self.height.to_string(),
-                "a height in (0, 1000] m",
-            ));
-        }
-        nonneg("margin", self.margin)?;
+        let wind = format!("{:?}", self.wind);
+        check(
+            self.wind.iter().all(|w| w.is_finite()),
+            "wind",
+            &wind,
+            "three finite speeds, m/s",
+        )?;
+        check(
+            self.wind.iter().all(|w| w.abs() <= 100.0),
+            "wind",
+            &wind,
+            "speeds of at most 100 m/s",
+        )?;
+        non_negative("gust", self.gust)?;
+        check(
+            self.height.is_finite() && self.height > 0.0 && self.height <= 1000.0,
+            "height",
+            self.height,
+            "a height in (0, 1000] m",
+        )?;
+        non_negative("margin", self.margin)?;
         if let Some(a) = &self.area {
             let ok = a.min.iter().chain(&a.max).all(|x| x.is_finite())
                 && a.max[0] > a.min[0]
                 && a.max[1] > a.min[1];
-            if !ok {
-                return Err(bad(
-                    "area",
-                    format!("min {:?}, max {:?}", a.min, a.max),
-                    "finite corners with max above min in x and y",
-                ));
-            }
+            check(
+                ok,
+                "area",
+                format!("min {:?}, max {:?}", a.min, a.max),
+                "finite corners with max above min in x and y",
+            )?;
         }
-        if !(self.shutter.is_finite() && self.shutter >= 0.0 && self.shutter <= 1.0) {
-            return Err(bad(
-                "shutter",
-                self.shutter.to_string(),
-                "a time in [0, 1] s",
-            ));
-        }
-        if !(0.0..=1.0).contains(&self.impact_loss) {
-            return Err(bad(
-                "impact_loss",
-                self.impact_loss.to_string(),
-                "a share in [0, 1]",
-            ));
-        }
+        check(
+            self.shutter.is_finite() && self.shutter >= 0.0 && self.shutter <= 1.0,
+            "shutter",
+            self.shutter,
+            "a time in [0, 1] s",
+        )?;
+        share("impact_loss", self.impact_loss)?;
         for (i, d) in self.drops.iter().enumerate() {
-            if !(d.time.is_finite() && d.time >= 0.0) {
-                return Err(bad(
-                    &format!("drops[{i}].time"),
-                    d.time.to_string(),
-                    "a time >= 0 s",
-                ));
-            }
-            if d.position.iter().any(|x| !x.is_finite()) {
-                return Err(bad(
-                    &format!("drops[{i}].position"),
-                    format!("{:?}", d.position),
-                    "three finite numbers, m",
-                ));
-            }
-            if let Some(v) = d.velocity
-                && v.iter().any(|x| !x.is_finite())
-            {
-                return Err(bad(
+            check(
+                d.time.is_finite() && d.time >= 0.0,
+                &format!("drops[{i}].time"),
+                d.time,
+                "a time >= 0 s",
+            )?;
+            check(
+                d.position.iter().all(|x| x.is_finite()),
+                &format!("drops[{i}].position"),
+                format!("{:?}", d.position),
+                "three finite numbers, m",
+            )?;
+            if let Some(v) = d.velocity {
+                check(
+                    v.iter().all(|x| x.is_finite()),
                     &format!("drops[{i}].velocity"),
                     format!("{v:?}"),
                     "three finite numbers, m/s",
-                ));
+                )?;
             }
-            if !in_range(d.diameter_mm) {
-                return Err(bad(
-                    &format!("drops[{i}].diameter_mm"),
-                    d.diameter_mm.to_string(),
-                    &mm_range,
-                ));
-            }
+            diameter(&format!("drops[{i}].diameter_mm"), d.diameter_mm)?;
         }
         Ok(())
     }

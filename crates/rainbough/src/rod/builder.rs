@@ -7,6 +7,7 @@
 //! frustum half onto each of its rings, and creates the springs with the
 //! constants derived in [`super::material`].
 
+use crate::error::ParamError;
 use glam::{DQuat, DVec3};
 use serde::{Deserialize, Serialize};
 
@@ -162,11 +163,11 @@ impl RodSpec {
                 ("springs.flexion", raw.flexion),
             ] {
                 if !(v.is_finite() && v >= 0.0) {
-                    return Err(RodError::InvalidParameter {
+                    return Err(RodError::InvalidParameter(ParamError::new(
                         field,
-                        value: v,
-                        expected: "a finite number >= 0",
-                    });
+                        v,
+                        "a finite number >= 0",
+                    )));
                 }
             }
             material::positive("springs.node_radius", raw.node_radius)?;
@@ -440,21 +441,21 @@ impl RodSystem {
         for (i, &(p, _)) in points.iter().enumerate() {
             let others = points[..i].iter().map(|q| q.0).chain(ring_points);
             if others.into_iter().any(|q| q.distance(p) < 1e-9) {
-                return Err(RodError::InvalidParameter {
-                    field: "attachment point",
-                    value: i as f64,
-                    expected: "points apart from each other and from the ring's nodes",
-                });
+                return Err(RodError::InvalidParameter(ParamError::new(
+                    "attachment point",
+                    i as f64,
+                    "points apart from each other and from the ring's nodes",
+                )));
             }
         }
         let mut ids = Vec::with_capacity(points.len());
         for &(p, m) in points {
             if !p.is_finite() {
-                return Err(RodError::InvalidParameter {
-                    field: "attachment point",
-                    value: f64::NAN,
-                    expected: "finite coordinates",
-                });
+                return Err(RodError::InvalidParameter(ParamError::new(
+                    "attachment point",
+                    f64::NAN,
+                    "finite coordinates",
+                )));
             }
             material::positive("attachment mass", m)?;
             let id = NodeId(self.positions.len() as u32);

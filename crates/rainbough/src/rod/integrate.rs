@@ -38,6 +38,7 @@
 //! `k h^2 + 2 c h < 4` and `c h < 2`, so the substep is the root of
 //! `lambda_K h^2 + 2 lambda_C h = 4`, times a safety factor.
 
+use crate::error::ParamError;
 use glam::{DMat3, DVec3};
 use serde::{Deserialize, Serialize};
 
@@ -413,11 +414,11 @@ impl RodSystem {
     /// are cleared after it.
     pub fn step(&mut self, dt: f64) -> Result<StepStats, RodError> {
         if !(dt.is_finite() && dt > 0.0) {
-            return Err(RodError::InvalidParameter {
-                field: "dt",
-                value: dt,
-                expected: "a finite time step > 0 s",
-            });
+            return Err(RodError::InvalidParameter(ParamError::new(
+                "dt",
+                dt,
+                "a finite time step > 0 s",
+            )));
         }
         self.ensure_damping();
         let integrator = self.params.integrator;

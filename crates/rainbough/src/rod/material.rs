@@ -57,6 +57,7 @@
 //! rod's own torsional vibration frequencies; a leaf's inertia usually
 //! dominates those.
 
+use crate::error::ParamError;
 use serde::{Deserialize, Serialize};
 
 use super::RodError;
@@ -154,18 +155,18 @@ impl RodMaterial {
             && self.poisson_ratio > -1.0
             && self.poisson_ratio <= 0.5)
         {
-            return Err(RodError::InvalidParameter {
-                field: "poisson_ratio",
-                value: self.poisson_ratio,
-                expected: "a number in (-1, 0.5]",
-            });
+            return Err(RodError::InvalidParameter(ParamError::new(
+                "poisson_ratio",
+                self.poisson_ratio,
+                "a number in (-1, 0.5]",
+            )));
         }
         if !(self.damping_ratio.is_finite() && self.damping_ratio >= 0.0) {
-            return Err(RodError::InvalidParameter {
-                field: "damping_ratio",
-                value: self.damping_ratio,
-                expected: "a finite number >= 0",
-            });
+            return Err(RodError::InvalidParameter(ParamError::new(
+                "damping_ratio",
+                self.damping_ratio,
+                "a finite number >= 0",
+            )));
         }
         Ok(())
     }
@@ -175,11 +176,11 @@ pub(crate) fn positive(field: &'static str, value: f64) -> Result<(), RodError> 
     if value.is_finite() && value > 0.0 {
         Ok(())
     } else {
-        Err(RodError::InvalidParameter {
+        Err(RodError::InvalidParameter(ParamError::new(
             field,
             value,
-            expected: "a finite number > 0",
-        })
+            "a finite number > 0",
+        )))
     }
 }
 

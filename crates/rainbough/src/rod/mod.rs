@@ -27,6 +27,7 @@ pub mod sag_free;
 mod solve;
 pub mod springs;
 
+use crate::error::ParamError;
 use glam::{DMat3, DQuat, DVec3};
 use serde::{Deserialize, Serialize};
 
@@ -52,15 +53,8 @@ pub struct RodId(pub u32);
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum RodError {
     /// A parameter is out of its physical range.
-    #[error("invalid {field}: {value} (expected {expected})")]
-    InvalidParameter {
-        /// Name of the parameter.
-        field: &'static str,
-        /// Value given.
-        value: f64,
-        /// What is allowed.
-        expected: &'static str,
-    },
+    #[error("invalid {}: {} (expected {})", .0.field, .0.value, .0.expected)]
+    InvalidParameter(ParamError),
     /// The skeleton polyline cannot make a rod.
     #[error("invalid skeleton: {0}")]
     Skeleton(String),
@@ -205,33 +199,33 @@ impl RodParams {
     /// Checks every parameter.
     pub fn validate(&self) -> Result<(), RodError> {
         if !self.gravity.is_finite() {
-            return Err(RodError::InvalidParameter {
-                field: "gravity",
-                value: f64::NAN,
-                expected: "a finite vector",
-            });
+            return Err(RodError::InvalidParameter(ParamError::new(
+                "gravity",
+                f64::NAN,
+                "a finite vector",
+            )));
         }
         if !(self.back_spring_ratio.is_finite() && self.back_spring_ratio >= 0.0) {
-            return Err(RodError::InvalidParameter {
-                field: "back_spring_ratio",
-                value: self.back_spring_ratio,
-                expected: "a finite number >= 0",
-            });
+            return Err(RodError::InvalidParameter(ParamError::new(
+                "back_spring_ratio",
+                self.back_spring_ratio,
+                "a finite number >= 0",
+            )));
         }
         if !(self.explicit_safety > 0.0 && self.explicit_safety <= 1.0) {
-            return Err(RodError::InvalidParameter {
-                field: "explicit_safety",
-                value: self.explicit_safety,
-                expected: "a number in (0, 1]",
-            });
+            return Err(RodError::InvalidParameter(ParamError::new(
+                "explicit_safety",
+                self.explicit_safety,
+                "a number in (0, 1]",
+            )));
         }
         material::positive("max_strain", self.max_strain)?;
         if self.max_substeps == 0 {
-            return Err(RodError::InvalidParameter {
-                field: "max_substeps",
-                value: 0.0,
-                expected: "at least 1",
-            });
+            return Err(RodError::InvalidParameter(ParamError::new(
+                "max_substeps",
+                0.0,
+                "at least 1",
+            )));
         }
         Ok(())
     }
@@ -522,11 +516,11 @@ impl RodSystem {
     /// from the positions as built.
     fn check_unstepped(&self) -> Result<(), RodError> {
         if self.time > 0.0 {
-            return Err(RodError::InvalidParameter {
-                field: "time",
-                value: self.time,
-                expected: "rods and attachments to be added before the first step",
-            });
+            return Err(RodError::InvalidParameter(ParamError::new(
+                "time",
+                self.time,
+                "rods and attachments to be added before the first step",
+            )));
         }
         Ok(())
     }
@@ -633,11 +627,11 @@ impl RodSystem {
         }
         for (field, x) in [("u", u), ("v", v)] {
             if !(0.0..=1.0).contains(&x) {
-                return Err(RodError::InvalidParameter {
+                return Err(RodError::InvalidParameter(ParamError::new(
                     field,
-                    value: x,
-                    expected: "a number in [0, 1]",
-                });
+                    x,
+                    "a number in [0, 1]",
+                )));
             }
         }
         let a = self.ring_nodes[r.rings[segment].0 as usize];
@@ -682,18 +676,18 @@ impl RodSystem {
     /// Sets node positions and velocities (initial conditions).
     pub fn set_state(&mut self, positions: &[DVec3], velocities: &[DVec3]) -> Result<(), RodError> {
         if positions.len() != self.positions.len() || velocities.len() != self.velocities.len() {
-            return Err(RodError::InvalidParameter {
-                field: "state length",
-                value: positions.len() as f64,
-                expected: "one position and one velocity per node",
-            });
+            return Err(RodError::InvalidParameter(ParamError::new(
+                "state length",
+                positions.len() as f64,
+                "one position and one velocity per node",
+            )));
         }
         if positions.iter().chain(velocities).any(|p| !p.is_finite()) {
-            return Err(RodError::InvalidParameter {
-                field: "state",
-                value: f64::NAN,
-                expected: "finite positions and velocities",
-            });
+            return Err(RodError::InvalidParameter(ParamError::new(
+                "state",
+                f64::NAN,
+                "finite positions and velocities",
+            )));
         }
         for i in 0..positions.len() {
             if self.inv_masses[i] != 0.0 {

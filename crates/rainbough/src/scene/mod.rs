@@ -12,6 +12,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use crate::error::{ParamError, check, non_negative, positive};
 use crate::leaf::LeafParams;
 use crate::mesh::MeshImport;
 use crate::rain::{DragModel, RainParams, Schedule};
@@ -87,7 +88,43 @@ pub enum Preset {
     Paper,
 }
 
+/// The `physical` preset: what measurement supports (SPEC.md section 9).
+pub const PHYSICAL: ResolvedModel = ResolvedModel {
+    preset: Preset::Physical,
+    integrator: Integrator::Bdf2,
+    back_spring_ratio: 0.0,
+    impact: ImpactModel::Physical,
+    pressure: PressureModel::Physical,
+    retention: RetentionModel::Furmidge,
+    damping: DampingModel::AlongSprings,
+    drag: DragModel::Terminal,
+    rain_schedule: Schedule::RainRate,
+};
+
+/// The `paper` preset: every choice as the paper made it (SPEC.md
+/// section 9).
+pub const PAPER: ResolvedModel = ResolvedModel {
+    preset: Preset::Paper,
+    integrator: Integrator::SymplecticEuler,
+    back_spring_ratio: 0.5,
+    impact: ImpactModel::Paper,
+    pressure: PressureModel::Paper,
+    retention: RetentionModel::Constant,
+    damping: DampingModel::Mass,
+    drag: DragModel::None,
+    rain_schedule: Schedule::DropCount,
+};
+
 impl Preset {
+    /// Every choice of the preset, for the fields a scene leaves unset.
+    #[must_use]
+    pub const fn choices(self) -> &'static ResolvedModel {
+        match self {
+            Self::Physical => &PHYSICAL,
+            Self::Paper => &PAPER,
+        }
+    }
+
     /// The name used in files and on the command line.
     #[must_use]
     pub fn name(self) -> &'static str {
@@ -524,49 +561,18 @@ impl Scene {
     /// The model choices after the preset.
     #[must_use]
     pub fn resolved_model(&self) -> ResolvedModel {
-        let paper = self.preset == Preset::Paper;
+        let preset = self.preset.choices();
+        let m = &self.model;
         ResolvedModel {
             preset: self.preset,
-            integrator: self.model.integrator.unwrap_or(if paper {
-                Integrator::SymplecticEuler
-            } else {
-                Integrator::Bdf2
-            }),
-            back_spring_ratio: self.model.back_spring_ratio.unwrap_or(if paper {
-                0.5
-            } else {
-                0.0
-            }),
-            impact: self.model.impact.unwrap_or(if paper {
-                ImpactModel::Paper
-            } else {
-                ImpactModel::Physical
-            }),
-            pressure: self.model.pressure.unwrap_or(if paper {
-                PressureModel::Paper
-            } else {
-                PressureModel::Physical
-            }),
-            retention: self.model.retention.unwrap_or(if paper {
-                RetentionModel::Constant
-            } else {
-                RetentionModel::Furmidge
-            }),
-            damping: self.model.damping.unwrap_or(if paper {
-                DampingModel::Mass
-            } else {
-                DampingModel::AlongSprings
-            }),
-            drag: self.model.drag.unwrap_or(if paper {
-                DragModel::None
-            } else {
-                DragModel::Terminal
-            }),
-            rain_schedule: self.rain.schedule.unwrap_or(if paper {
-                Schedule::DropCount
-            } else {
-                Schedule::RainRate
-            }),
+            integrator: m.integrator.unwrap_or(preset.integrator),
+            back_spring_ratio: m.back_spring_ratio.unwrap_or(preset.back_spring_ratio),
+            impact: m.impact.unwrap_or(preset.impact),
+            pressure: m.pressure.unwrap_or(preset.pressure),
+            retention: m.retention.unwrap_or(preset.retention),
+            damping: m.damping.unwrap_or(preset.damping),
+            drag: m.drag.unwrap_or(preset.drag),
+            rain_schedule: self.rain.schedule.unwrap_or(preset.rain_schedule),
         }
     }
 
@@ -579,193 +585,145 @@ impl Scene {
     /// Checks numbers and limits (files are checked when the world is
     /// built). `origin` names the scene in errors.
     pub fn validate(&self, origin: &str) -> Result<(), SceneError> {
-        let bad = |field: &str, value: String, expected: &str| SceneError::Invalid {
+        self.check_params().map_err(|e| SceneError::Invalid {
             path: origin.to_string(),
-            field: field.to_string(),
-            value,
-            expected: expected.to_string(),
-        };
+            field: e.field,
+            value: e.value,
+            expected: e.expected,
+        })
+    }
+
+    /// [`Scene::validate`]'s checks, the field a dotted path from the top.
+    fn check_params(&self) -> Result<(), ParamError> {
         let sim = &self.simulation;
-        if !(sim.duration.is_finite() && sim.duration > 0.0 && sim.duration <= 1e5) {
-            return Err(bad(
-                "simulation.duration",
-                sim.duration.to_string(),
-                "a time in (0, 1e5] s",
-            ));
-        }
-        if !(sim.frame_rate.is_finite() && sim.frame_rate > 0.0 && sim.frame_rate <= 10_000.0) {
-            return Err(bad(
-                "simulation.frame_rate",
-                sim.frame_rate.to_string(),
-                "a rate in (0, 10000] per s",
-            ));
-        }
-        if !(1..=100_000).contains(&sim.steps_per_frame) {
-            return Err(bad(
-                "simulation.steps_per_frame",
-                sim.steps_per_frame.to_string(),
-                "1 to 100000",
-            ));
-        }
-        if sim.gravity.iter().any(|g| !g.is_finite()) {
-            return Err(bad(
-                "simulation.gravity",
-                format!("{:?}", sim.gravity),
-                "three finite numbers",
-            ));
-        }
+        check(
+            sim.duration.is_finite() && sim.duration > 0.0 && sim.duration <= 1e5,
+            "simulation.duration",
+            sim.duration,
+            "a time in (0, 1e5] s",
+        )?;
+        check(
+            sim.frame_rate.is_finite() && sim.frame_rate > 0.0 && sim.frame_rate <= 10_000.0,
+            "simulation.frame_rate",
+            sim.frame_rate,
+            "a rate in (0, 10000] per s",
+        )?;
+        check(
+            (1..=100_000).contains(&sim.steps_per_frame),
+            "simulation.steps_per_frame",
+            sim.steps_per_frame,
+            "1 to 100000",
+        )?;
+        check(
+            sim.gravity.iter().all(|g| g.is_finite()),
+            "simulation.gravity",
+            format!("{:?}", sim.gravity),
+            "three finite numbers",
+        )?;
         for (i, p) in sim.pokes.iter().enumerate() {
-            if !(p.time.is_finite() && p.time >= 0.0) {
-                return Err(bad(
-                    &format!("simulation.pokes[{i}].time"),
-                    p.time.to_string(),
-                    "a time >= 0 s",
-                ));
-            }
-            if p.impulse.iter().any(|x| !x.is_finite()) {
-                return Err(bad(
-                    &format!("simulation.pokes[{i}].impulse"),
-                    format!("{:?}", p.impulse),
-                    "finite",
-                ));
-            }
-            if p.leaf >= self.leaf_count() {
-                return Err(bad(
-                    &format!("simulation.pokes[{i}].leaf"),
-                    p.leaf.to_string(),
-                    &format!("a leaf index below {}", self.leaf_count()),
-                ));
-            }
+            check(
+                p.time.is_finite() && p.time >= 0.0,
+                &format!("simulation.pokes[{i}].time"),
+                p.time,
+                "a time >= 0 s",
+            )?;
+            check(
+                p.impulse.iter().all(|x| x.is_finite()),
+                &format!("simulation.pokes[{i}].impulse"),
+                format!("{:?}", p.impulse),
+                "finite",
+            )?;
+            check(
+                p.leaf < self.leaf_count(),
+                &format!("simulation.pokes[{i}].leaf"),
+                p.leaf,
+                format!("a leaf index below {}", self.leaf_count()),
+            )?;
         }
-        if let Some(r) = self.model.back_spring_ratio
-            && !(r.is_finite() && r >= 0.0)
-        {
-            return Err(bad(
-                "model.back_spring_ratio",
-                r.to_string(),
-                "a finite number >= 0",
-            ));
+        if let Some(r) = self.model.back_spring_ratio {
+            non_negative("model.back_spring_ratio", r)?;
         }
         for (name, m) in [("wood", &self.wood), ("petiole", &self.petiole)] {
             m.validate().map_err(|e| match e {
-                crate::rod::RodError::InvalidParameter {
-                    field,
-                    value,
-                    expected,
-                } => bad(&format!("{name}.{field}"), value.to_string(), expected),
-                other => bad(name, String::new(), &other.to_string()),
+                crate::rod::RodError::InvalidParameter(e) => e.under(name),
+                other => ParamError::new(name, "", other.to_string()),
             })?;
         }
-        self.rain
-            .validate()
-            .map_err(|e| bad(&format!("rain.{}", e.field), e.value.clone(), &e.expected))?;
-        self.water
-            .validate()
-            .map_err(|e| bad(&format!("water.{}", e.field), e.value.clone(), &e.expected))?;
-        if self.leaf_count() > MAX_LEAVES {
-            return Err(bad(
-                "leaves[].count",
-                self.leaf_count().to_string(),
-                &format!("at most {MAX_LEAVES} leaves in all"),
-            ));
-        }
+        self.rain.validate().map_err(|e| e.under("rain"))?;
+        self.water.validate().map_err(|e| e.under("water"))?;
+        check(
+            self.leaf_count() <= MAX_LEAVES,
+            "leaves[].count",
+            self.leaf_count(),
+            format!("at most {MAX_LEAVES} leaves in all"),
+        )?;
         for (i, k) in self.leaves.iter().enumerate() {
-            k.validate().map_err(|e| match e {
-                crate::leaf::LeafError::InvalidParameter {
-                    field,
-                    value,
-                    expected,
-                } => bad(
-                    &format!("leaves[{i}].{field}"),
-                    value.to_string(),
-                    &expected,
-                ),
-                other => bad(&format!("leaves[{i}]"), String::new(), &other.to_string()),
-            })?;
+            k.validate().map_err(|e| e.under(&format!("leaves[{i}]")))?;
         }
         for (field, v) in [
             ("branch.bark_sides", self.branch.bark_sides),
             ("branch.petiole_sides", self.branch.petiole_sides),
         ] {
-            if !(3..=64).contains(&v) {
-                return Err(bad(field, v.to_string(), "3 to 64"));
-            }
+            check((3..=64).contains(&v), field, v, "3 to 64")?;
         }
         // Skeleton parameters name their own field; prefix it with the table.
         let skeleton_field = |table: &str, e: crate::skeleton::SkeletonError| match e {
-            crate::skeleton::SkeletonError::InvalidParameter {
-                field,
-                value,
-                expected,
-            } => bad(&format!("{table}.{field}"), value.to_string(), expected),
-            other => bad(table, String::new(), &other.to_string()),
+            crate::skeleton::SkeletonError::InvalidParameter(e) => e.under(table),
+            other => ParamError::new(table, "", other.to_string()),
         };
         match &self.branch.source {
             BranchSource::Procedural(p) => p
                 .validate()
                 .map_err(|e| skeleton_field("branch.source.procedural", e))?,
-            BranchSource::Mesh(m) => {
-                let s = m.import.scale;
-                if !(s.is_finite() && s > 0.0) {
-                    return Err(bad(
-                        "branch.source.mesh.import.scale",
-                        s.to_string(),
-                        "a finite number > 0",
-                    ));
-                }
-            }
+            BranchSource::Mesh(m) => positive("branch.source.mesh.import.scale", m.import.scale)?,
         }
         self.branch
             .petioles
             .validate()
             .map_err(|e| skeleton_field("branch.petioles", e))?;
         let cam = &self.camera;
-        if !(cam.fov_deg.is_finite() && cam.fov_deg > 1.0 && cam.fov_deg < 179.0) {
-            return Err(bad(
-                "camera.fov_deg",
-                cam.fov_deg.to_string(),
-                "an angle in (1, 179) degrees",
-            ));
-        }
+        check(
+            cam.fov_deg.is_finite() && cam.fov_deg > 1.0 && cam.fov_deg < 179.0,
+            "camera.fov_deg",
+            cam.fov_deg,
+            "an angle in (1, 179) degrees",
+        )?;
         for (field, v) in [("camera.width", cam.width), ("camera.height", cam.height)] {
-            if !(16..=16384).contains(&v) {
-                return Err(bad(field, v.to_string(), "16 to 16384 pixels"));
-            }
+            check((16..=16384).contains(&v), field, v, "16 to 16384 pixels")?;
         }
         for (field, v) in [
             ("camera.position", cam.position),
             ("camera.look_at", cam.look_at),
         ] {
-            if let Some(p) = v
-                && p.iter().any(|x| !x.is_finite())
-            {
-                return Err(bad(field, format!("{p:?}"), "three finite numbers"));
+            if let Some(p) = v {
+                check(
+                    p.iter().all(|x| x.is_finite()),
+                    field,
+                    format!("{p:?}"),
+                    "three finite numbers",
+                )?;
             }
         }
         for (i, l) in self.lights.iter().enumerate() {
-            if l.position.iter().chain(&l.colour).any(|x| !x.is_finite())
-                || l.colour.iter().any(|c| *c < 0.0)
-            {
-                return Err(bad(
-                    &format!("lights[{i}]"),
-                    format!("position {:?}, colour {:?}", l.position, l.colour),
-                    "a finite position and a colour of finite numbers >= 0",
-                ));
-            }
+            check(
+                l.position.iter().chain(&l.colour).all(|x| x.is_finite())
+                    && l.colour.iter().all(|c| *c >= 0.0),
+                &format!("lights[{i}]"),
+                format!("position {:?}, colour {:?}", l.position, l.colour),
+                "a finite position and a colour of finite numbers >= 0",
+            )?;
         }
         let estimate = self.memory_estimate();
-        if estimate > MAX_MEMORY_BYTES {
-            return Err(bad(
-                "leaves",
-                format!("{} leaves", self.leaf_count()),
-                &format!(
-                    "a scene that fits in memory: this one needs about {:.1} GiB, the limit is {} GiB",
-                    estimate as f64 / f64::from(1 << 30),
-                    MAX_MEMORY_BYTES >> 30
-                ),
-            ));
-        }
-        Ok(())
+        check(
+            estimate <= MAX_MEMORY_BYTES,
+            "leaves",
+            format!("{} leaves", self.leaf_count()),
+            format!(
+                "a scene that fits in memory: this one needs about {:.1} GiB, the limit is {} GiB",
+                estimate as f64 / f64::from(1 << 30),
+                MAX_MEMORY_BYTES >> 30
+            ),
+        )
     }
 
     /// Estimated peak memory, bytes: leaf textures per kind, meshes and

@@ -16,6 +16,7 @@ mod kmeans;
 pub mod procedural;
 pub mod skin;
 
+use crate::error::ParamError;
 use glam::DVec3;
 use rand::SeedableRng;
 use rand_pcg::Pcg64;
@@ -32,15 +33,8 @@ pub enum SkeletonError {
     #[error("cannot extract a skeleton: {0}")]
     Unusable(String),
     /// A parameter is out of range.
-    #[error("invalid skeleton.{field}: {value} (expected {expected})")]
-    InvalidParameter {
-        /// Field name.
-        field: &'static str,
-        /// Value given.
-        value: f64,
-        /// What is allowed.
-        expected: &'static str,
-    },
+    #[error("invalid skeleton.{}: {} (expected {})", .0.field, .0.value, .0.expected)]
+    InvalidParameter(ParamError),
 }
 
 /// Fewest distinct vertices per cluster: a cluster must span a whole
@@ -223,18 +217,18 @@ pub fn extract(
     if let Some(s) = params.ring_spacing
         && !(s.is_finite() && s > 0.0)
     {
-        return Err(SkeletonError::InvalidParameter {
-            field: "ring_spacing",
-            value: s,
-            expected: "a finite length > 0 m",
-        });
+        return Err(SkeletonError::InvalidParameter(ParamError::new(
+            "ring_spacing",
+            s,
+            "a finite length > 0 m",
+        )));
     }
     if params.iterations == 0 {
-        return Err(SkeletonError::InvalidParameter {
-            field: "iterations",
-            value: 0.0,
-            expected: "at least 1",
-        });
+        return Err(SkeletonError::InvalidParameter(ParamError::new(
+            "iterations",
+            0.0,
+            "at least 1",
+        )));
     }
     if points.len() < MIN_SKELETON_VERTICES {
         return Err(SkeletonError::Unusable(format!(
@@ -246,11 +240,11 @@ pub fn extract(
     if let Some(k) = params.clusters
         && !(2..=max_k).contains(&k)
     {
-        return Err(SkeletonError::InvalidParameter {
-            field: "clusters",
-            value: k as f64,
-            expected: "at least 2 and at most a quarter of the mesh's distinct vertices",
-        });
+        return Err(SkeletonError::InvalidParameter(ParamError::new(
+            "clusters",
+            k as f64,
+            "at least 2 and at most a quarter of the mesh's distinct vertices",
+        )));
     }
     let mut rng = Pcg64::seed_from_u64(seed);
     let k = match params.clusters {

@@ -2,6 +2,7 @@
 //! child branches, and petioles placed by phyllotaxis; and the bark mesh of
 //! any set of rods, as tubes skinned ring by ring.
 
+use crate::error::ParamError;
 use glam::{DQuat, DVec3};
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64;
@@ -72,11 +73,9 @@ fn check(
     if ok && value.is_finite() {
         Ok(())
     } else {
-        Err(SkeletonError::InvalidParameter {
-            field,
-            value,
-            expected,
-        })
+        Err(SkeletonError::InvalidParameter(ParamError::new(
+            field, value, expected,
+        )))
     }
 }
 

@@ -41,7 +41,7 @@ pub use flow::StepCounts;
 pub use forces::LeafMotion;
 pub use hang::{Release, Released};
 pub use motion::{LeafMotionFilter, RELEASE_CLEARANCE, release_point};
-pub use params::{PressureModel, RetentionModel, WaterParamError, WaterParams};
+pub use params::{PressureModel, RetentionModel, WaterParams};
 use wet::TraceTile;
 
 use crate::leaf::{LeafTemplate, blade_point};

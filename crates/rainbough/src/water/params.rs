@@ -2,6 +2,7 @@
 //! model choices for it: what holds a drop at rest, and how water presses
 //! on a leaf.
 
+use crate::error::{ParamError, check, non_negative, positive};
 use serde::{Deserialize, Serialize};
 
 /// Pressure of water on a leaf (SPEC.md section 6).
@@ -103,57 +104,39 @@ impl Default for WaterParams {
     }
 }
 
-/// A field of [`WaterParams`] out of range.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("water.{field} = {value}: expected {expected}")]
-pub struct WaterParamError {
-    /// Field below `water`.
-    pub field: &'static str,
-    /// The value.
-    pub value: String,
-    /// What is allowed.
-    pub expected: String,
-}
-
 impl WaterParams {
-    /// Checks every number.
-    pub fn validate(&self) -> Result<(), WaterParamError> {
-        let bad = |field: &'static str, value: f64, expected: &str| WaterParamError {
-            field,
-            value: value.to_string(),
-            expected: expected.to_string(),
-        };
+    /// Checks every number; the error's field is below `water`.
+    pub fn validate(&self) -> Result<(), ParamError> {
         for (field, v) in [
             ("contact_angle_deg", self.contact_angle_deg),
             ("advancing_angle_deg", self.advancing_angle_deg),
             ("receding_angle_deg", self.receding_angle_deg),
         ] {
-            if !(v.is_finite() && v > 0.0 && v < 180.0) {
-                return Err(bad(field, v, "an angle in (0, 180) degrees"));
-            }
+            check(
+                v.is_finite() && v > 0.0 && v < 180.0,
+                field,
+                v,
+                "an angle in (0, 180) degrees",
+            )?;
         }
-        if self.advancing_angle_deg < self.contact_angle_deg {
-            return Err(bad(
-                "advancing_angle_deg",
-                self.advancing_angle_deg,
-                &format!("at least contact_angle_deg = {}", self.contact_angle_deg),
-            ));
-        }
-        if self.receding_angle_deg > self.contact_angle_deg {
-            return Err(bad(
-                "receding_angle_deg",
-                self.receding_angle_deg,
-                &format!("at most contact_angle_deg = {}", self.contact_angle_deg),
-            ));
-        }
+        check(
+            self.advancing_angle_deg >= self.contact_angle_deg,
+            "advancing_angle_deg",
+            self.advancing_angle_deg,
+            format!("at least contact_angle_deg = {}", self.contact_angle_deg),
+        )?;
+        check(
+            self.receding_angle_deg <= self.contact_angle_deg,
+            "receding_angle_deg",
+            self.receding_angle_deg,
+            format!("at most contact_angle_deg = {}", self.contact_angle_deg),
+        )?;
         for (field, v) in [
             ("friction", self.friction),
             ("hydrophilic_force", self.hydrophilic_force),
             ("viscous_drag", self.viscous_drag),
         ] {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(bad(field, v, "a finite number >= 0"));
-            }
+            non_negative(field, v)?;
         }
         for (field, v) in [
             ("surface_tension", self.surface_tension),
@@ -162,25 +145,27 @@ impl WaterParams {
             ("edge_contact_radius", self.edge_contact_radius),
             ("response_time", self.response_time),
         ] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(bad(field, v, "a finite number > 0"));
-            }
+            positive(field, v)?;
         }
         for (field, v) in [
             ("phi_cap", self.phi_cap),
             ("trace_decay_time", self.trace_decay_time),
             ("trace_decay_cell", self.trace_decay_cell),
         ] {
-            if !(v > 0.0 && v <= 1.0) {
-                return Err(bad(field, v, "a number in (0, 1]"));
-            }
+            check(v > 0.0 && v <= 1.0, field, v, "a number in (0, 1]")?;
         }
-        if !(0.0..=1.0).contains(&self.tail_ratio) {
-            return Err(bad("tail_ratio", self.tail_ratio, "a ratio in [0, 1]"));
-        }
-        if self.tail_count > 64 {
-            return Err(bad("tail_count", self.tail_count as f64, "0 to 64"));
-        }
+        check(
+            (0.0..=1.0).contains(&self.tail_ratio),
+            "tail_ratio",
+            self.tail_ratio,
+            "a ratio in [0, 1]",
+        )?;
+        check(
+            self.tail_count <= 64,
+            "tail_count",
+            self.tail_count,
+            "0 to 64",
+        )?;
         Ok(())
     }
 
