@@ -801,4 +801,125 @@ mod tests {
             RetentionModel::Furmidge
         );
     }
+
+    /// A value at a dotted path (`leaves[0].count`) of a JSON tree.
+    fn at<'a>(v: &'a serde_json::Value, path: &str) -> Option<&'a serde_json::Value> {
+        path.split('.')
+            .filter(|k| !k.is_empty())
+            .try_fold(v, |v, key| match key.strip_suffix("[0]") {
+                Some(k) => v.get(k)?.get(0),
+                None => v.get(key),
+            })
+    }
+
+    /// A documented default that is a plain number or a quoted string,
+    /// as JSON; none for prose ("none (the preset's)") and lists.
+    fn plain(cell: &str) -> Option<serde_json::Value> {
+        let cell = cell.trim();
+        if let Some(q) = cell.strip_prefix("`\"").and_then(|c| c.strip_suffix("\"`")) {
+            return Some(serde_json::Value::String(q.to_string()));
+        }
+        let x: f64 = cell.parse().ok()?;
+        Some(serde_json::json!(x))
+    }
+
+    fn same(doc: &serde_json::Value, code: &serde_json::Value) -> bool {
+        match (doc.as_f64(), code.as_f64()) {
+            (Some(a), Some(b)) => a == b,
+            _ => doc == code,
+        }
+    }
+
+    #[test]
+    fn the_defaults_in_the_scene_format_doc_are_the_codes() {
+        // Every table row of docs/scene-format.md whose default is a plain
+        // number or string is compared with `Scene::default()` serialised
+        // (and the `[model]` table's two columns with the preset tables).
+        let doc = include_str!("../../../../docs/scene-format.md");
+        let scene = serde_json::to_value(Scene::default()).unwrap();
+        let presets = [
+            ("physical", serde_json::to_value(&PHYSICAL).unwrap()),
+            ("paper", serde_json::to_value(&PAPER).unwrap()),
+        ];
+        let mut tables: Vec<String> = vec![String::new()];
+        let mut columns: Vec<String> = Vec::new();
+        let (mut compared, mut wrong) = (0, Vec::new());
+        for line in doc.lines() {
+            if line.starts_with('#') {
+                // `[branch.source.procedural]`, `[[leaves]]`: the tables the
+                // section's rows belong to ("Top level": the scene itself).
+                tables = line
+                    .split('`')
+                    .skip(1)
+                    .step_by(2)
+                    .filter(|t| t.starts_with('['))
+                    .map(|t| {
+                        let name = t.trim_matches(|c| c == '[' || c == ']');
+                        if t.starts_with("[[") {
+                            format!("{name}[0]")
+                        } else {
+                            name.to_string()
+                        }
+                    })
+                    .collect();
+                if line.contains("Top level") {
+                    tables = vec![String::new()];
+                }
+                columns.clear();
+                continue;
+            }
+            let Some(row) = line.strip_prefix('|') else {
+                columns.clear();
+                continue;
+            };
+            let cells: Vec<&str> = row
+                .trim_end_matches('|')
+                .split('|')
+                .map(str::trim)
+                .collect();
+            if columns.is_empty() {
+                columns = cells.iter().map(|c| c.to_string()).collect();
+                continue;
+            }
+            if cells[0].starts_with("---") {
+                continue;
+            }
+            let field = cells[0].trim_matches('`');
+            for (column, cell) in columns.iter().zip(&cells).skip(1) {
+                let Some(value) = plain(cell) else { continue };
+                let found = match column.as_str() {
+                    "physical" | "paper" => presets
+                        .iter()
+                        .find(|(name, _)| name == column)
+                        .and_then(|(_, p)| at(p, field)),
+                    // A field may be written as its full path
+                    // (`camera.fov_deg`, `lights[].colour`).
+                    "default" => tables
+                        .iter()
+                        .map(|t| format!("{t}.{field}"))
+                        .chain([field.replace("[]", "[0]")])
+                        .find_map(|path| at(&scene, &path)),
+                    table if tables.iter().any(|t| t == table) => {
+                        at(&scene, &format!("{table}.{field}"))
+                    }
+                    _ => continue,
+                };
+                // A table the default scene does not have (a mesh branch).
+                if found.is_none()
+                    && column == "default"
+                    && tables.iter().all(|t| at(&scene, t).is_none())
+                {
+                    continue;
+                }
+                compared += 1;
+                if !found.is_some_and(|code| same(&value, code)) {
+                    wrong.push(format!(
+                        "{tables:?} {field} ({column}): doc {value}, code {found:?}"
+                    ));
+                }
+            }
+        }
+        assert!(wrong.is_empty(), "{wrong:#?}");
+        assert!(compared >= 60, "only {compared} defaults compared");
+    }
 }
