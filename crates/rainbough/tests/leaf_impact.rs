@@ -21,7 +21,7 @@ use rainbough::leaf::blade_point;
 use rainbough::rod::{Integrator, NodeId};
 use rainbough::scene::builtin::builtin;
 use rainbough::water::WATER_DENSITY;
-use rainbough::world::World;
+use rainbough::world::{LeafId, World};
 
 /// A 2 mm raindrop at its terminal velocity, 6.5 m/s.
 const DIAMETER: f64 = 2e-3;
@@ -34,7 +34,7 @@ fn world() -> World {
 }
 
 fn patch_nodes(world: &World) -> Vec<NodeId> {
-    let leaf = &world.leaves[0];
+    let leaf = &world.leaves[LeafId(0)];
     let mut nodes = leaf.nodes.to_vec();
     nodes.extend_from_slice(&world.rods.ring_nodes(leaf.ring).unwrap());
     nodes
@@ -42,7 +42,7 @@ fn patch_nodes(world: &World) -> Vec<NodeId> {
 
 /// The blade point at `s` of the vein and `y` across (m), in world space.
 fn impact_point(world: &World, s: f64, y: f64) -> DVec3 {
-    let leaf = &world.leaves[0];
+    let leaf = &world.leaves[LeafId(0)];
     let p = &world.templates[0].params;
     leaf.rest_frame
         .transform_point(blade_point(p, s * p.length, y))
@@ -50,7 +50,7 @@ fn impact_point(world: &World, s: f64, y: f64) -> DVec3 {
 
 /// Where the leaf carries a rest point now.
 fn carried(world: &World, rest_point: DVec3) -> DVec3 {
-    let leaf = &world.leaves[0];
+    let leaf = &world.leaves[LeafId(0)];
     let now = leaf.frame(&world.rods);
     now.transform_point(leaf.rest_frame.inverse_transform_point(rest_point))
 }
@@ -127,7 +127,7 @@ fn twist_and_bend(y: f64) -> (f64, f64) {
         .unwrap();
     // The plate's rigid motion right after: linear and angular velocity.
     let (c, v, omega) = patch.rigid_motion(&w.rods);
-    let vein = w.leaves[0].rest_frame.rotation * DVec3::X;
+    let vein = w.leaves[LeafId(0)].rest_frame.rotation * DVec3::X;
     let mut inertia = DMat3::ZERO;
     let mut mass = 0.0;
     for n in &nodes {

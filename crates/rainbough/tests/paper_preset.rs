@@ -285,7 +285,7 @@ fn a_table1_scene_under_the_papers_integrator_holds_still_and_takes_rain() {
     eprintln!(
         "table1-2 in rain: {} impacts, {} drops on leaves",
         world.events.impacts,
-        world.water.iter().map(|w| w.drops.len()).sum::<usize>()
+        world.leaves.drop_count()
     );
     assert!(world.events.impacts > 0);
     assert!(world.max_speed().is_finite());

@@ -36,7 +36,7 @@ pub fn leaf_drop_spheres(world: &World) -> Vec<DropSphere> {
     for (k, leaf) in world.leaves.iter().enumerate() {
         let template = &world.templates[leaf.template];
         let f = leaf.frame(&world.rods);
-        for d in &world.water[k].drops {
+        for d in &world.leaves.waters()[k].drops {
             let (p, _, _, n) = crate::water::surface(template, d.position);
             let r = sphere_radius(d.volume);
             let c = if d.state == DropState::Hanging {

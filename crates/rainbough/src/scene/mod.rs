@@ -12,6 +12,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use crate::error::{ParamError, check, non_negative, positive};
 use crate::leaf::LeafParams;
 use crate::mesh::MeshImport;
 use crate::rain::{DragModel, RainParams, Schedule};
@@ -87,7 +88,43 @@ pub enum Preset {
     Paper,
 }
 
+/// The `physical` preset: what measurement supports (SPEC.md section 9).
+pub const PHYSICAL: ResolvedModel = ResolvedModel {
+    preset: Preset::Physical,
+    integrator: Integrator::Bdf2,
+    back_spring_ratio: 0.0,
+    impact: ImpactModel::Physical,
+    pressure: PressureModel::Physical,
+    retention: RetentionModel::Furmidge,
+    damping: DampingModel::AlongSprings,
+    drag: DragModel::Terminal,
+    rain_schedule: Schedule::RainRate,
+};
+
+/// The `paper` preset: every choice as the paper made it (SPEC.md
+/// section 9).
+pub const PAPER: ResolvedModel = ResolvedModel {
+    preset: Preset::Paper,
+    integrator: Integrator::SymplecticEuler,
+    back_spring_ratio: 0.5,
+    impact: ImpactModel::Paper,
+    pressure: PressureModel::Paper,
+    retention: RetentionModel::Constant,
+    damping: DampingModel::Mass,
+    drag: DragModel::None,
+    rain_schedule: Schedule::DropCount,
+};
+
 impl Preset {
+    /// Every choice of the preset, for the fields a scene leaves unset.
+    #[must_use]
+    pub const fn choices(self) -> &'static ResolvedModel {
+        match self {
+            Self::Physical => &PHYSICAL,
+            Self::Paper => &PAPER,
+        }
+    }
+
     /// The name used in files and on the command line.
     #[must_use]
     pub fn name(self) -> &'static str {
@@ -572,49 +609,18 @@ impl Scene {
     /// The model choices after the preset.
     #[must_use]
     pub fn resolved_model(&self) -> ResolvedModel {
-        let paper = self.preset == Preset::Paper;
+        let preset = self.preset.choices();
+        let m = &self.model;
         ResolvedModel {
             preset: self.preset,
-            integrator: self.model.integrator.unwrap_or(if paper {
-                Integrator::SymplecticEuler
-            } else {
-                Integrator::Bdf2
-            }),
-            back_spring_ratio: self.model.back_spring_ratio.unwrap_or(if paper {
-                0.5
-            } else {
-                0.0
-            }),
-            impact: self.model.impact.unwrap_or(if paper {
-                ImpactModel::Paper
-            } else {
-                ImpactModel::Physical
-            }),
-            pressure: self.model.pressure.unwrap_or(if paper {
-                PressureModel::Paper
-            } else {
-                PressureModel::Physical
-            }),
-            retention: self.model.retention.unwrap_or(if paper {
-                RetentionModel::Constant
-            } else {
-                RetentionModel::Furmidge
-            }),
-            damping: self.model.damping.unwrap_or(if paper {
-                DampingModel::Mass
-            } else {
-                DampingModel::AlongSprings
-            }),
-            drag: self.model.drag.unwrap_or(if paper {
-                DragModel::None
-            } else {
-                DragModel::Terminal
-            }),
-            rain_schedule: self.rain.schedule.unwrap_or(if paper {
-                Schedule::DropCount
-            } else {
-                Schedule::RainRate
-            }),
+            integrator: m.integrator.unwrap_or(preset.integrator),
+            back_spring_ratio: m.back_spring_ratio.unwrap_or(preset.back_spring_ratio),
+            impact: m.impact.unwrap_or(preset.impact),
+            pressure: m.pressure.unwrap_or(preset.pressure),
+            retention: m.retention.unwrap_or(preset.retention),
+            damping: m.damping.unwrap_or(preset.damping),
+            drag: m.drag.unwrap_or(preset.drag),
+            rain_schedule: self.rain.schedule.unwrap_or(preset.rain_schedule),
         }
     }
 
@@ -627,210 +633,155 @@ impl Scene {
     /// Checks numbers and limits (files are checked when the world is
     /// built). `origin` names the scene in errors.
     pub fn validate(&self, origin: &str) -> Result<(), SceneError> {
-        let bad = |field: &str, value: String, expected: &str| SceneError::Invalid {
+        self.check_params().map_err(|e| SceneError::Invalid {
             path: origin.to_string(),
-            field: field.to_string(),
-            value,
-            expected: expected.to_string(),
-        };
+            field: e.field,
+            value: e.value,
+            expected: e.expected,
+        })
+    }
+
+    /// [`Scene::validate`]'s checks, the field a dotted path from the top.
+    fn check_params(&self) -> Result<(), ParamError> {
         // The name goes into summaries, plot titles, POV-Ray and glTF
         // files: printable text of a sensible length.
-        if self.name.chars().count() > MAX_NAME_CHARS || self.name.chars().any(char::is_control) {
-            let shown: String = self.name.chars().take(40).collect();
-            return Err(bad(
-                "name",
-                format!(
-                    "{shown:?}{}",
-                    if self.name.chars().count() > 40 {
-                        "..."
-                    } else {
-                        ""
-                    }
-                ),
-                &format!("at most {MAX_NAME_CHARS} printable characters (no control characters)"),
-            ));
-        }
+        let chars = self.name.chars().count();
+        let shown: String = self.name.chars().take(40).collect();
+        check(
+            chars <= MAX_NAME_CHARS && !self.name.chars().any(char::is_control),
+            "name",
+            format!("{shown:?}{}", if chars > 40 { "..." } else { "" }),
+            format!("at most {MAX_NAME_CHARS} printable characters (no control characters)"),
+        )?;
         let sim = &self.simulation;
-        if !(sim.duration.is_finite() && sim.duration > 0.0 && sim.duration <= 1e5) {
-            return Err(bad(
-                "simulation.duration",
-                sim.duration.to_string(),
-                "a time in (0, 1e5] s",
-            ));
-        }
-        if !(sim.frame_rate.is_finite() && sim.frame_rate >= 1.0 && sim.frame_rate <= 10_000.0) {
-            return Err(bad(
-                "simulation.frame_rate",
-                sim.frame_rate.to_string(),
-                "a rate in [1, 10000] per s",
-            ));
-        }
-        if !(1..=100_000).contains(&sim.steps_per_frame) {
-            return Err(bad(
-                "simulation.steps_per_frame",
-                sim.steps_per_frame.to_string(),
-                "1 to 100000",
-            ));
-        }
-        if sim.gravity.iter().any(|g| !g.is_finite()) {
-            return Err(bad(
-                "simulation.gravity",
-                format!("{:?}", sim.gravity),
-                "three finite numbers",
-            ));
-        }
+        check(
+            sim.duration.is_finite() && sim.duration > 0.0 && sim.duration <= 1e5,
+            "simulation.duration",
+            sim.duration,
+            "a time in (0, 1e5] s",
+        )?;
+        check(
+            sim.frame_rate.is_finite() && sim.frame_rate >= 1.0 && sim.frame_rate <= 10_000.0,
+            "simulation.frame_rate",
+            sim.frame_rate,
+            "a rate in [1, 10000] per s",
+        )?;
+        check(
+            (1..=100_000).contains(&sim.steps_per_frame),
+            "simulation.steps_per_frame",
+            sim.steps_per_frame,
+            "1 to 100000",
+        )?;
+        check(
+            sim.gravity.iter().all(|g| g.is_finite()),
+            "simulation.gravity",
+            format!("{:?}", sim.gravity),
+            "three finite numbers",
+        )?;
         for (i, p) in sim.pokes.iter().enumerate() {
-            if !(p.time.is_finite() && p.time >= 0.0) {
-                return Err(bad(
-                    &format!("simulation.pokes[{i}].time"),
-                    p.time.to_string(),
-                    "a time >= 0 s",
-                ));
-            }
-            if p.impulse.iter().any(|x| !x.is_finite()) {
-                return Err(bad(
-                    &format!("simulation.pokes[{i}].impulse"),
-                    format!("{:?}", p.impulse),
-                    "finite",
-                ));
-            }
-            if p.leaf >= self.leaf_count() {
-                return Err(bad(
-                    &format!("simulation.pokes[{i}].leaf"),
-                    p.leaf.to_string(),
-                    &format!("a leaf index below {}", self.leaf_count()),
-                ));
-            }
+            check(
+                p.time.is_finite() && p.time >= 0.0,
+                &format!("simulation.pokes[{i}].time"),
+                p.time,
+                "a time >= 0 s",
+            )?;
+            check(
+                p.impulse.iter().all(|x| x.is_finite()),
+                &format!("simulation.pokes[{i}].impulse"),
+                format!("{:?}", p.impulse),
+                "finite",
+            )?;
+            check(
+                p.leaf < self.leaf_count(),
+                &format!("simulation.pokes[{i}].leaf"),
+                p.leaf,
+                format!("a leaf index below {}", self.leaf_count()),
+            )?;
         }
-        if let Some(r) = self.model.back_spring_ratio
-            && !(r.is_finite() && r >= 0.0)
-        {
-            return Err(bad(
-                "model.back_spring_ratio",
-                r.to_string(),
-                "a finite number >= 0",
-            ));
+        if let Some(r) = self.model.back_spring_ratio {
+            non_negative("model.back_spring_ratio", r)?;
         }
         for (name, m) in [("wood", &self.wood), ("petiole", &self.petiole)] {
             m.validate().map_err(|e| match e {
-                crate::rod::RodError::InvalidParameter {
-                    field,
-                    value,
-                    expected,
-                } => bad(&format!("{name}.{field}"), value.to_string(), expected),
-                other => bad(name, String::new(), &other.to_string()),
+                crate::rod::RodError::InvalidParameter(e) => e.under(name),
+                other => ParamError::new(name, "", other.to_string()),
             })?;
         }
-        self.rain
-            .validate()
-            .map_err(|e| bad(&format!("rain.{}", e.field), e.value.clone(), &e.expected))?;
-        self.water
-            .validate()
-            .map_err(|e| bad(&format!("water.{}", e.field), e.value.clone(), &e.expected))?;
-        if self.leaf_count() > MAX_LEAVES {
-            return Err(bad(
-                "leaves[].count",
-                self.leaf_count().to_string(),
-                &format!("at most {MAX_LEAVES} leaves in all"),
-            ));
-        }
+        self.rain.validate().map_err(|e| e.under("rain"))?;
+        self.water.validate().map_err(|e| e.under("water"))?;
+        check(
+            self.leaf_count() <= MAX_LEAVES,
+            "leaves[].count",
+            self.leaf_count(),
+            format!("at most {MAX_LEAVES} leaves in all"),
+        )?;
         for (i, k) in self.leaves.iter().enumerate() {
-            k.validate().map_err(|e| match e {
-                crate::leaf::LeafError::InvalidParameter {
-                    field,
-                    value,
-                    expected,
-                } => bad(
-                    &format!("leaves[{i}].{field}"),
-                    value.to_string(),
-                    &expected,
-                ),
-                other => bad(&format!("leaves[{i}]"), String::new(), &other.to_string()),
-            })?;
+            k.validate().map_err(|e| e.under(&format!("leaves[{i}]")))?;
         }
         for (field, v) in [
             ("branch.bark_sides", self.branch.bark_sides),
             ("branch.petiole_sides", self.branch.petiole_sides),
         ] {
-            if !(3..=64).contains(&v) {
-                return Err(bad(field, v.to_string(), "3 to 64"));
-            }
+            check((3..=64).contains(&v), field, v, "3 to 64")?;
         }
         // Skeleton parameters name their own field; prefix it with the table.
         let skeleton_field = |table: &str, e: crate::skeleton::SkeletonError| match e {
-            crate::skeleton::SkeletonError::InvalidParameter {
-                field,
-                value,
-                expected,
-            } => bad(&format!("{table}.{field}"), value.to_string(), expected),
-            other => bad(table, String::new(), &other.to_string()),
+            crate::skeleton::SkeletonError::InvalidParameter(e) => e.under(table),
+            other => ParamError::new(table, "", other.to_string()),
         };
         match &self.branch.source {
             BranchSource::Procedural(p) => p
                 .validate()
                 .map_err(|e| skeleton_field("branch.source.procedural", e))?,
-            BranchSource::Mesh(m) => {
-                let s = m.import.scale;
-                if !(s.is_finite() && s > 0.0) {
-                    return Err(bad(
-                        "branch.source.mesh.import.scale",
-                        s.to_string(),
-                        "a finite number > 0",
-                    ));
-                }
-            }
+            BranchSource::Mesh(m) => positive("branch.source.mesh.import.scale", m.import.scale)?,
         }
         self.branch
             .petioles
             .validate()
             .map_err(|e| skeleton_field("branch.petioles", e))?;
         let cam = &self.camera;
-        if !(cam.fov_deg.is_finite() && cam.fov_deg > 1.0 && cam.fov_deg < 179.0) {
-            return Err(bad(
-                "camera.fov_deg",
-                cam.fov_deg.to_string(),
-                "an angle in (1, 179) degrees",
-            ));
-        }
+        check(
+            cam.fov_deg.is_finite() && cam.fov_deg > 1.0 && cam.fov_deg < 179.0,
+            "camera.fov_deg",
+            cam.fov_deg,
+            "an angle in (1, 179) degrees",
+        )?;
         for (field, v) in [("camera.width", cam.width), ("camera.height", cam.height)] {
-            if !(16..=16384).contains(&v) {
-                return Err(bad(field, v.to_string(), "16 to 16384 pixels"));
-            }
+            check((16..=16384).contains(&v), field, v, "16 to 16384 pixels")?;
         }
         for (field, v) in [
             ("camera.position", cam.position),
             ("camera.look_at", cam.look_at),
         ] {
-            if let Some(p) = v
-                && p.iter().any(|x| !x.is_finite())
-            {
-                return Err(bad(field, format!("{p:?}"), "three finite numbers"));
+            if let Some(p) = v {
+                check(
+                    p.iter().all(|x| x.is_finite()),
+                    field,
+                    format!("{p:?}"),
+                    "three finite numbers",
+                )?;
             }
         }
         for (i, l) in self.lights.iter().enumerate() {
-            if l.position.iter().chain(&l.colour).any(|x| !x.is_finite())
-                || l.colour.iter().any(|c| *c < 0.0)
-            {
-                return Err(bad(
-                    &format!("lights[{i}]"),
-                    format!("position {:?}, colour {:?}", l.position, l.colour),
-                    "a finite position and a colour of finite numbers >= 0",
-                ));
-            }
+            check(
+                l.position.iter().chain(&l.colour).all(|x| x.is_finite())
+                    && l.colour.iter().all(|c| *c >= 0.0),
+                &format!("lights[{i}]"),
+                format!("position {:?}, colour {:?}", l.position, l.colour),
+                "a finite position and a colour of finite numbers >= 0",
+            )?;
         }
         let estimate = self.memory_estimate();
-        if estimate > MAX_MEMORY_BYTES {
-            return Err(bad(
-                "leaves",
-                format!("{} leaves", self.leaf_count()),
-                &format!(
-                    "a scene that fits in memory: this one needs about {:.1} GiB, the limit is {} GiB",
-                    estimate as f64 / f64::from(1 << 30),
-                    MAX_MEMORY_BYTES >> 30
-                ),
-            ));
-        }
-        Ok(())
+        check(
+            estimate <= MAX_MEMORY_BYTES,
+            "leaves",
+            format!("{} leaves", self.leaf_count()),
+            format!(
+                "a scene that fits in memory: this one needs about {:.1} GiB, the limit is {} GiB",
+                estimate as f64 / f64::from(1 << 30),
+                MAX_MEMORY_BYTES >> 30
+            ),
+        )
     }
 
     /// Estimated peak memory, bytes: leaf textures per kind, meshes and
@@ -907,5 +858,126 @@ mod tests {
             Scene::default().resolved_model().retention,
             RetentionModel::Furmidge
         );
+    }
+
+    /// A value at a dotted path (`leaves[0].count`) of a JSON tree.
+    fn at<'a>(v: &'a serde_json::Value, path: &str) -> Option<&'a serde_json::Value> {
+        path.split('.')
+            .filter(|k| !k.is_empty())
+            .try_fold(v, |v, key| match key.strip_suffix("[0]") {
+                Some(k) => v.get(k)?.get(0),
+                None => v.get(key),
+            })
+    }
+
+    /// A documented default that is a plain number or a quoted string,
+    /// as JSON; none for prose ("none (the preset's)") and lists.
+    fn plain(cell: &str) -> Option<serde_json::Value> {
+        let cell = cell.trim();
+        if let Some(q) = cell.strip_prefix("`\"").and_then(|c| c.strip_suffix("\"`")) {
+            return Some(serde_json::Value::String(q.to_string()));
+        }
+        let x: f64 = cell.parse().ok()?;
+        Some(serde_json::json!(x))
+    }
+
+    fn same(doc: &serde_json::Value, code: &serde_json::Value) -> bool {
+        match (doc.as_f64(), code.as_f64()) {
+            (Some(a), Some(b)) => a == b,
+            _ => doc == code,
+        }
+    }
+
+    #[test]
+    fn the_defaults_in_the_scene_format_doc_are_the_codes() {
+        // Every table row of docs/scene-format.md whose default is a plain
+        // number or string is compared with `Scene::default()` serialised
+        // (and the `[model]` table's two columns with the preset tables).
+        let doc = include_str!("../../../../docs/scene-format.md");
+        let scene = serde_json::to_value(Scene::default()).unwrap();
+        let presets = [
+            ("physical", serde_json::to_value(&PHYSICAL).unwrap()),
+            ("paper", serde_json::to_value(&PAPER).unwrap()),
+        ];
+        let mut tables: Vec<String> = vec![String::new()];
+        let mut columns: Vec<String> = Vec::new();
+        let (mut compared, mut wrong) = (0, Vec::new());
+        for line in doc.lines() {
+            if line.starts_with('#') {
+                // `[branch.source.procedural]`, `[[leaves]]`: the tables the
+                // section's rows belong to ("Top level": the scene itself).
+                tables = line
+                    .split('`')
+                    .skip(1)
+                    .step_by(2)
+                    .filter(|t| t.starts_with('['))
+                    .map(|t| {
+                        let name = t.trim_matches(|c| c == '[' || c == ']');
+                        if t.starts_with("[[") {
+                            format!("{name}[0]")
+                        } else {
+                            name.to_string()
+                        }
+                    })
+                    .collect();
+                if line.contains("Top level") {
+                    tables = vec![String::new()];
+                }
+                columns.clear();
+                continue;
+            }
+            let Some(row) = line.strip_prefix('|') else {
+                columns.clear();
+                continue;
+            };
+            let cells: Vec<&str> = row
+                .trim_end_matches('|')
+                .split('|')
+                .map(str::trim)
+                .collect();
+            if columns.is_empty() {
+                columns = cells.iter().map(|c| c.to_string()).collect();
+                continue;
+            }
+            if cells[0].starts_with("---") {
+                continue;
+            }
+            let field = cells[0].trim_matches('`');
+            for (column, cell) in columns.iter().zip(&cells).skip(1) {
+                let Some(value) = plain(cell) else { continue };
+                let found = match column.as_str() {
+                    "physical" | "paper" => presets
+                        .iter()
+                        .find(|(name, _)| name == column)
+                        .and_then(|(_, p)| at(p, field)),
+                    // A field may be written as its full path
+                    // (`camera.fov_deg`, `lights[].colour`).
+                    "default" => tables
+                        .iter()
+                        .map(|t| format!("{t}.{field}"))
+                        .chain([field.replace("[]", "[0]")])
+                        .find_map(|path| at(&scene, &path)),
+                    table if tables.iter().any(|t| t == table) => {
+                        at(&scene, &format!("{table}.{field}"))
+                    }
+                    _ => continue,
+                };
+                // A table the default scene does not have (a mesh branch).
+                if found.is_none()
+                    && column == "default"
+                    && tables.iter().all(|t| at(&scene, t).is_none())
+                {
+                    continue;
+                }
+                compared += 1;
+                if !found.is_some_and(|code| same(&value, code)) {
+                    wrong.push(format!(
+                        "{tables:?} {field} ({column}): doc {value}, code {found:?}"
+                    ));
+                }
+            }
+        }
+        assert!(wrong.is_empty(), "{wrong:#?}");
+        assert!(compared >= 60, "only {compared} defaults compared");
     }
 }
