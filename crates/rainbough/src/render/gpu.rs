@@ -509,8 +509,10 @@ impl GpuPreview {
         let mut streaks = Mesh::default();
         let drops = &world.rain.drops;
         for i in 0..drops.len() {
+            // Tail `a` transparent, head `b` (the drop) at full strength:
+            // a wedge, as the software preview draws it.
             let (a, b, _) = drops.streak(i, world.scene.rain.shutter);
-            streaks.push(a, [0.0; 2], [1.0; 4]);
+            streaks.push(a, [0.0; 2], [1.0, 1.0, 1.0, 0.0]);
             streaks.push(b, [0.0; 2], [1.0; 4]);
         }
         let (solid_buf, bark_shadow_buf) = (self.buffer(&solid), self.buffer(&bark_shadow));

@@ -101,10 +101,12 @@ fn fs_water(v: VOut) -> @location(0) vec4<f32> {
     return vec4<f32>(a * sky + vec3<f32>(0.9 * s.spec), 1.0 - 0.9 * (1.0 - a));
 }
 
-// 0.6 dst + 0.4 * 0.92.
+// A tapered streak: (1 - a) dst + a * 0.92 with a = 0.4 at the drop (the
+// head, vertex alpha 1) falling to 0 at the tail.
 @fragment
 fn fs_streak(v: VOut) -> @location(0) vec4<f32> {
-    return vec4<f32>(vec3<f32>(0.4 * 0.92), 0.4);
+    let a = 0.4 * v.colour.a;
+    return vec4<f32>(vec3<f32>(a * 0.92), a);
 }
 
 // The shadow mask: the solid triangles pressed onto the ground.

@@ -349,16 +349,19 @@ pub fn write_frame(world: &World, dir: &Path) -> Result<PathBuf, ExportError> {
         let shutter = world.scene.rain.shutter;
         for i in 0..drops.len() {
             let (a, b, r) = drops.streak(i, shutter);
+            // A wedge: as wide as the drop at its head, nothing at the
+            // tail, the motion blur of a drop over the shutter time.
             if a.distance(b) < 1e-6 {
                 let _ = writeln!(s, "  sphere {{ {}, {:.6} }}", pv(b), r);
             } else {
-                let _ = writeln!(s, "  cylinder {{ {}, {}, {:.6} }}", pv(a), pv(b), r);
+                let _ = writeln!(s, "  cone {{ {}, {:.6}, {}, 0 }}", pv(b), r, pv(a));
             }
         }
-        // Motion-blurred streaks read as faint light, not as lenses.
+        // Motion-blurred streaks are mostly transparent and read as faint
+        // light, not as lenses.
         let _ = writeln!(
             s,
-            "  pigment {{ rgbt <0.85,0.9,1.0,0.55> }} finish {{ emission 0.35 diffuse 0.3 }}\n  no_shadow\n}}"
+            "  pigment {{ rgbt <0.85,0.9,1.0,0.75> }} finish {{ emission 0.3 diffuse 0.2 }}\n  no_shadow\n}}"
         );
     }
     let path = dir.join(format!("frame_{frame:05}.pov"));

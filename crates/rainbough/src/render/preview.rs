@@ -191,7 +191,12 @@ impl Target {
         }
     }
 
-    /// A thin line between two world points, blended.
+    /// A falling drop's streak from its tail `a` to the drop `b`: a wedge
+    /// one pixel wide, its strength (the share blended over what is
+    /// behind) rising from 0 at the tail to [`STREAK_STRENGTH`] at the
+    /// drop. A raindrop is under a pixel across at the preview's
+    /// distances, so the wedge's taper shows as this fading; POV-Ray draws
+    /// it as a cone. The GPU preview draws the same line.
     fn streak(&mut self, cam: &Camera, a: DVec3, b: DVec3) {
         let (Some(p), Some(q)) = (cam.project(a), cam.project(b)) else {
             return;
@@ -206,13 +211,18 @@ impl Target {
             }
             let k = y as usize * self.w + x as usize;
             if z < self.depth[k] {
+                let alpha = STREAK_STRENGTH * t;
                 for i in 0..3 {
-                    self.colour[k][i] = 0.6 * self.colour[k][i] + 0.4 * 0.92;
+                    self.colour[k][i] = (1.0 - alpha) * self.colour[k][i] + alpha * 0.92;
                 }
             }
         }
     }
 }
+
+/// The share of a streak's colour blended over what is behind it, at the
+/// drop (its tail fades to nothing).
+const STREAK_STRENGTH: f64 = 0.4;
 
 /// The direction towards the scene's first light, the ground's height and
 /// the scene's centre and size, as the preview renderers light it.
