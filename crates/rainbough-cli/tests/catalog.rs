@@ -64,6 +64,19 @@ const SCENES: &[(&str, &str)] = &[
         "too weak to hold its modelled shape",
     ),
     (
+        "[wood]\nyoungs_modulus = 1e300",
+        "wood.youngs_modulus = 1e300",
+    ),
+    ("[wood]\ndensity = 1e30", "wood.density = 1e30"),
+    (
+        "[branch.source.procedural]\nbase_radius = 1e6",
+        "branch.source.procedural.base_radius",
+    ),
+    (
+        "[model]\nintegrator = \"explicit-euler\"\ndamping = \"along-springs\"",
+        "too stiff or too damped for an explicit integrator",
+    ),
+    (
         "[rain]\npeak_rain_rate_mm_h = -5.0",
         "rain.peak_rain_rate_mm_h = -5",
     ),

@@ -284,15 +284,14 @@ fn an_output_path_that_is_a_file_is_refused_before_running() {
 #[test]
 fn an_explicit_integrator_with_dashpots_is_refused_at_once() {
     // Kelvin-Voigt dashpots under symplectic Euler need nanosecond steps:
-    // the run must stop at its first step and say what to do, not run for
-    // hours.
+    // the scene is refused before the run (bad input, exit 2), saying what
+    // to do, instead of running for hours.
     let d = temp_dir("explicit");
     std::fs::write(
         d.join("s.toml"),
         "[model]\nintegrator = \"symplectic-euler\"\n",
     )
     .unwrap();
-    let start = std::time::Instant::now();
     let o = rainbough_in(
         &[
             "run",
@@ -306,13 +305,13 @@ fn an_explicit_integrator_with_dashpots_is_refused_at_once() {
         ],
         &d,
     );
-    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(
         stderr(&o).contains("model.damping = \"mass\""),
         "{}",
         stderr(&o)
     );
-    assert!(start.elapsed().as_secs() < 30, "took {:?}", start.elapsed());
+    assert!(!d.join("o/summary.json").exists());
     // With mass damping it runs.
     std::fs::write(
         d.join("m.toml"),

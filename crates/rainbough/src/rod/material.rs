@@ -149,8 +149,23 @@ impl RodMaterial {
     pub fn validate(&self) -> Result<(), RodError> {
         positive("youngs_modulus", self.youngs_modulus)?;
         positive("density", self.density)?;
+        // Past diamond's stiffness and osmium's density the numbers mean
+        // a typo, and spring constants leave floating point's range.
+        at_most(
+            "youngs_modulus",
+            self.youngs_modulus,
+            MAX_MODULUS,
+            "at most 1e13 Pa (diamond: 1.2e12)",
+        )?;
+        at_most(
+            "density",
+            self.density,
+            MAX_DENSITY,
+            "at most 1e5 kg/m^3 (osmium: 22,590)",
+        )?;
         if let Some(g) = self.shear_modulus {
             positive("shear_modulus", g)?;
+            at_most("shear_modulus", g, MAX_MODULUS, "at most 1e13 Pa")?;
         } else if !(self.poisson_ratio.is_finite()
             && self.poisson_ratio > -1.0
             && self.poisson_ratio <= 0.5)
@@ -169,6 +184,24 @@ impl RodMaterial {
             )));
         }
         Ok(())
+    }
+}
+
+/// Largest elastic modulus accepted, Pa.
+const MAX_MODULUS: f64 = 1e13;
+
+/// Largest density accepted, kg/m^3.
+const MAX_DENSITY: f64 = 1e5;
+
+fn at_most(field: &'static str, value: f64, max: f64, expected: &str) -> Result<(), RodError> {
+    if value <= max {
+        Ok(())
+    } else {
+        Err(RodError::InvalidParameter(ParamError::new(
+            field,
+            format!("{value:e}"),
+            expected,
+        )))
     }
 }
 

@@ -83,17 +83,18 @@ impl ProceduralBranch {
     /// Checks the parameters.
     pub fn validate(&self) -> Result<(), SkeletonError> {
         check("length", self.length, self.length > 0.0, "a length > 0 m")?;
+        // A branch is a rod: thinner than it is long.
         check(
             "base_radius",
             self.base_radius,
-            self.base_radius > 0.0,
-            "a radius > 0 m",
+            self.base_radius > 0.0 && self.base_radius < self.length,
+            "a radius > 0 m and below the branch's length",
         )?;
         check(
             "tip_radius",
             self.tip_radius,
-            self.tip_radius > 0.0,
-            "a radius > 0 m",
+            self.tip_radius > 0.0 && self.tip_radius < self.length,
+            "a radius > 0 m and below the branch's length",
         )?;
         check("points", self.points as f64, self.points >= 3, "at least 3")?;
         check(

@@ -86,6 +86,7 @@ impl World {
             })?),
             StartState::Rest => None,
         };
+        refuse_explicit_overload(&mut rods, &params, origin)?;
         let collision = build_collider(&rods, &bark, &templates, &leaves);
         let (lo, hi) = collision.bounds;
         let seed = scene.simulation.seed;
@@ -336,4 +337,35 @@ fn build_collider(
         bark_influences,
         bounds: (lo, hi),
     }
+}
+
+/// Refuses before the run an explicit integrator that would need more
+/// substeps than allowed at the scene's rod step (Kelvin-Voigt dashpots
+/// under explicit Euler need nanosecond steps): found at build time, with
+/// the advice, instead of at the first step as a failed run.
+fn refuse_explicit_overload(
+    rods: &mut RodSystem,
+    params: &WorldParams,
+    origin: &str,
+) -> Result<(), WorldError> {
+    let rod_params = rods.params().clone();
+    if !(rod_params.integrator.is_explicit() && rod_params.auto_substep) {
+        return Ok(());
+    }
+    let dt = params.frame_dt / params.steps_per_frame as f64;
+    let limit = rods.explicit_stability_limit() * rod_params.explicit_safety;
+    let needed = (dt / limit).ceil();
+    if needed > f64::from(rod_params.max_substeps) {
+        return Err(WorldError::Integrator {
+            origin: origin.to_string(),
+            integrator: rod_params.integrator.name(),
+            reason: format!(
+                "it would need {needed:.0} substeps of {limit:.3e} s for each rod step of {dt:.3e} s \
+                 (limit {}): the rods are too stiff or too damped for an explicit integrator; use \
+                 model.integrator = \"bdf2\", or mass damping (model.damping = \"mass\")",
+                rod_params.max_substeps
+            ),
+        });
+    }
+    Ok(())
 }

@@ -67,6 +67,16 @@ pub enum WorldError {
         /// Cause.
         reason: String,
     },
+    /// The integrator cannot step this system at the scene's step.
+    #[error("{origin}: model.integrator = \"{integrator}\": {reason}")]
+    Integrator {
+        /// Scene.
+        origin: String,
+        /// The integrator's name.
+        integrator: &'static str,
+        /// Cause, and what to do.
+        reason: String,
+    },
 }
 
 impl WorldError {
