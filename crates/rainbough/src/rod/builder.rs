@@ -140,8 +140,8 @@ impl RodSpec {
             let l = (self.skeleton[i + 1] - self.skeleton[i]).length();
             if l < MIN_SEGMENT_PER_RADIUS * mean_radius {
                 return Err(RodError::Skeleton(format!(
-                    "skeleton point {} is {l:e} m from point {i}, under a thousandth of the rod's mean radius \
-                     {mean_radius:e} m: the point repeats, or the radius is far too large for the rod",
+                    "skeleton point {} repeats point {i} ({l:e} m apart, under a thousandth of the rod's mean \
+                     radius {mean_radius:e} m; or the radius is far too large for the rod)",
                     i + 1
                 )));
             }
