@@ -7,45 +7,11 @@
 //! missing the tests say so and pass, unless `RAINBOUGH_REQUIRE_TOOLS` is
 //! set (CI sets it).
 
-use std::path::{Path, PathBuf};
 use std::process::Command;
 
 mod common;
 
-use common::{missing, temp_path};
-
-fn support(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/support")
-        .join(name)
-}
-
-/// Runs the default scene for `seconds` and returns its output folder and
-/// summary.
-fn run(name: &str, seconds: &str) -> (PathBuf, serde_json::Value) {
-    let dir = temp_path(name);
-    let out = Command::new(env!("CARGO_BIN_EXE_rainbough"))
-        .args([
-            "run",
-            "--render",
-            "none",
-            "--quiet",
-            "--duration",
-            seconds,
-            "--out",
-        ])
-        .arg(&dir)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let summary =
-        serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap();
-    (dir, summary)
-}
+use common::{missing, run_default as run, support};
 
 /// The "RAINBOUGH {json}" line a support script printed.
 fn report(out: &std::process::Output) -> serde_json::Value {

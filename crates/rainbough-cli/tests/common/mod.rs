@@ -85,3 +85,37 @@ pub fn have(program: &str) -> bool {
     }
     found
 }
+
+/// A script of `tests/support/`.
+pub fn support(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/support")
+        .join(name)
+}
+
+/// Runs the default scene for `seconds` with no pictures and returns its
+/// output folder and summary.
+pub fn run_default(name: &str, seconds: &str) -> (PathBuf, serde_json::Value) {
+    let dir = temp_path(name);
+    let out = Command::new(env!("CARGO_BIN_EXE_rainbough"))
+        .args([
+            "run",
+            "--render",
+            "none",
+            "--quiet",
+            "--duration",
+            seconds,
+            "--out",
+        ])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let summary =
+        serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap();
+    (dir, summary)
+}
