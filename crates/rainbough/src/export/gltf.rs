@@ -666,40 +666,38 @@ pub fn write_glb(
     }
     let n = positions.len();
     let mm = bounds(&positions);
-    let pos_acc = bin.accessor(
+    // Vertex attributes: f32 arrays in the vertex buffer, one per vertex.
+    let mut attribute = |root: &mut json::Root, data: Vec<u8>, ty: T, min_max| {
+        bin.accessor(root, &data, n, C::F32, ty, Some(B::ArrayBuffer), min_max)
+    };
+    let pos_acc = attribute(
         &mut root,
-        &f32s(positions.iter().flatten().copied()),
-        n,
-        C::F32,
+        f32s(positions.iter().flatten().copied()),
         T::Vec3,
-        Some(B::ArrayBuffer),
         Some(mm),
     );
-    let nor_acc = bin.accessor(
+    let nor_acc = attribute(
         &mut root,
-        &f32s(normals.iter().flatten().copied()),
-        n,
-        C::F32,
+        f32s(normals.iter().flatten().copied()),
         T::Vec3,
-        Some(B::ArrayBuffer),
         None,
     );
-    let tan_acc = bin.accessor(
+    let tan_acc = attribute(
         &mut root,
-        &f32s(tangents.iter().flatten().copied()),
-        n,
-        C::F32,
+        f32s(tangents.iter().flatten().copied()),
         T::Vec4,
-        Some(B::ArrayBuffer),
         None,
     );
-    let uv_acc = bin.accessor(
+    let uv_acc = attribute(
         &mut root,
-        &f32s(uvs.iter().flatten().copied()),
-        n,
-        C::F32,
+        f32s(uvs.iter().flatten().copied()),
         T::Vec2,
-        Some(B::ArrayBuffer),
+        None,
+    );
+    let weight_acc = attribute(
+        &mut root,
+        f32s(weights.iter().flatten().copied()),
+        T::Vec4,
         None,
     );
     let joint_bytes: Vec<u8> = joints
@@ -712,15 +710,6 @@ pub fn write_glb(
         &joint_bytes,
         n,
         C::U16,
-        T::Vec4,
-        Some(B::ArrayBuffer),
-        None,
-    );
-    let weight_acc = bin.accessor(
-        &mut root,
-        &f32s(weights.iter().flatten().copied()),
-        n,
-        C::F32,
         T::Vec4,
         Some(B::ArrayBuffer),
         None,
