@@ -62,6 +62,25 @@ impl LeafWater {
         Self::retention(params, model, volume) + params.friction * pressing
     }
 
+    /// Drop `k` leaves the leaf at `local` (leaf frame): into `released`,
+    /// and out of the drops and their pulls.
+    fn let_go(
+        &mut self,
+        k: usize,
+        pull: &mut Vec<DVec2>,
+        released: &mut Vec<Released>,
+        local: DVec3,
+        why: Release,
+    ) {
+        released.push(Released {
+            local,
+            volume: self.drops[k].volume,
+            why,
+        });
+        self.drops.remove(k);
+        pull.remove(k);
+    }
+
     /// Advances the water by `dt` at time `now`: `gravity` in the leaf
     /// frame, `motion` the leaf's. Drops that leave are appended to
     /// `released`.
@@ -91,14 +110,8 @@ impl LeafWater {
             let weight = m * g_eff;
             if d.state == DropState::Hanging {
                 if weight.length() > Self::edge_adhesion(params, d.volume) {
-                    released.push(Released {
-                        local: point,
-                        volume: d.volume,
-                        why: Release::Drip,
-                    });
+                    self.let_go(k, &mut pull, released, point, Release::Drip);
                     counts.drips += 1;
-                    self.drops.remove(k);
-                    pull.remove(k);
                     continue;
                 }
                 k += 1;
@@ -106,14 +119,8 @@ impl LeafWater {
             }
             let gn = weight.dot(normal);
             if gn > Self::surface_adhesion(params, d.volume) {
-                released.push(Released {
-                    local: point,
-                    volume: d.volume,
-                    why: Release::Shed,
-                });
+                self.let_go(k, &mut pull, released, point, Release::Shed);
                 counts.shed += 1;
-                self.drops.remove(k);
-                pull.remove(k);
                 continue;
             }
             // The in-plane driving force: the weight's tangent part and the
