@@ -117,6 +117,14 @@ pub(crate) struct Cache {
 }
 
 impl Cache {
+    /// Forgets what depends on the rest lengths' values only (the explicit
+    /// stability bounds and the schemes' history), keeping the implicit
+    /// system's sparsity analysis, which depends on the structure alone.
+    pub(crate) fn rest_lengths_changed(&mut self) {
+        self.bounds = None;
+        self.previous = None;
+    }
+
     /// Adds an impulsive velocity change of node `i` to BDF2's previous
     /// state too, so that the step after an impulse carries exactly the
     /// impulse's momentum: BDF2's `(4 v - v_-) / 3` would otherwise hand

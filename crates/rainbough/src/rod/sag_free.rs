@@ -105,8 +105,9 @@ impl RodSystem {
             )));
         }
         self.springs.rest_length = rest;
-        // Stability bounds and the factorisation see the new rest lengths.
-        self.cache = super::integrate::Cache::default();
+        // The stability bounds see the new rest lengths; the sparsity
+        // analysis of the static solve serves the steps.
+        self.cache.rest_lengths_changed();
         Ok(report)
     }
 }
