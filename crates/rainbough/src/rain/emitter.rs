@@ -29,50 +29,8 @@ impl Rain {
         // Leaves sag and drops that miss fall well below: the floor is a
         // tenth of the scene's size under its lowest rest point.
         let floor_z = lo.z - 0.1 * size;
-        let wind = DVec3::from_array(params.wind);
-        // Drift on the way down to mid-height at a typical speed.
-        let typical = drag::terminal_velocity(typical_diameter(&params.sizes));
-        let fall = (spawn_z - 0.5 * (lo.z + hi.z)) / typical;
-        let drift = [wind.x * fall, wind.y * fall];
-        let (spawn_min, spawn_max) = match &params.area {
-            Some(a) => {
-                // Where the drops of that area cross the scene's middle.
-                let (x0, x1) = (a.min[0] + drift[0], a.max[0] + drift[0]);
-                let (y0, y1) = (a.min[1] + drift[1], a.max[1] + drift[1]);
-                if x1 < lo.x || x0 > hi.x || y1 < lo.y || y0 > hi.y {
-                    warnings.push(format!(
-                        "rain.area x {:.3}..{:.3} m, y {:.3}..{:.3} m misses the scene (x {:.3}..{:.3} m, y {:.3}..{:.3} m){}: no drop will reach it",
-                        a.min[0],
-                        a.max[0],
-                        a.min[1],
-                        a.max[1],
-                        lo.x,
-                        hi.x,
-                        lo.y,
-                        hi.y,
-                        if wind.x != 0.0 || wind.y != 0.0 {
-                            format!(
-                                " once the wind has carried the drops {:.3} m, {:.3} m",
-                                drift[0], drift[1]
-                            )
-                        } else {
-                            String::new()
-                        }
-                    ));
-                }
-                (a.min, a.max)
-            }
-            None => (
-                [
-                    lo.x - params.margin - drift[0],
-                    lo.y - params.margin - drift[1],
-                ],
-                [
-                    hi.x + params.margin - drift[0],
-                    hi.y + params.margin - drift[1],
-                ],
-            ),
-        };
+        let (spawn_min, spawn_max, missed) = spawn_rect(params, lo, hi, spawn_z);
+        warnings.extend(missed);
         (
             Self {
                 params: params.clone(),
@@ -88,9 +46,18 @@ impl Rain {
                 scripted_done: vec![false; params.drops.len()],
                 air: None,
                 gravity: DVec3::NEG_Z,
+                bounds: (lo, hi),
             },
             warnings,
         )
+    }
+
+    /// Puts the spawn rectangle where the wind of the parameters in force
+    /// carries the drops over the scene (after a change of the wind).
+    pub(super) fn place_spawn_area(&mut self) {
+        let (lo, hi) = self.bounds;
+        let (min, max, _) = spawn_rect(&self.params, lo, hi, self.spawn_z);
+        (self.spawn_min, self.spawn_max) = (min, max);
     }
 
     /// Area of the spawn rectangle, m^2.
@@ -189,5 +156,63 @@ impl Rain {
             d.velocity[i] = v;
             d.position[i] += v * dt;
         }
+    }
+}
+
+/// The spawn rectangle (lower and upper corner, m) over a scene spanning
+/// `lo..hi` with the spawn plane at `spawn_z`: the scene's footprint and
+/// margin, or the scene's `area`, shifted upwind by the drift the wind
+/// gives a typical drop on its way down; and a warning when the area
+/// misses the scene.
+fn spawn_rect(
+    params: &RainParams,
+    lo: DVec3,
+    hi: DVec3,
+    spawn_z: f64,
+) -> ([f64; 2], [f64; 2], Option<String>) {
+    let wind = DVec3::from_array(params.wind);
+    // Drift on the way down to mid-height at a typical speed.
+    let typical = drag::terminal_velocity(typical_diameter(&params.sizes));
+    let fall = (spawn_z - 0.5 * (lo.z + hi.z)) / typical;
+    let drift = [wind.x * fall, wind.y * fall];
+    match &params.area {
+        Some(a) => {
+            // Where the drops of that area cross the scene's middle.
+            let (x0, x1) = (a.min[0] + drift[0], a.max[0] + drift[0]);
+            let (y0, y1) = (a.min[1] + drift[1], a.max[1] + drift[1]);
+            let missed = (x1 < lo.x || x0 > hi.x || y1 < lo.y || y0 > hi.y).then(|| {
+                format!(
+                    "rain.area x {:.3}..{:.3} m, y {:.3}..{:.3} m misses the scene (x {:.3}..{:.3} m, y {:.3}..{:.3} m){}: no drop will reach it",
+                    a.min[0],
+                    a.max[0],
+                    a.min[1],
+                    a.max[1],
+                    lo.x,
+                    hi.x,
+                    lo.y,
+                    hi.y,
+                    if wind.x != 0.0 || wind.y != 0.0 {
+                        format!(
+                            " once the wind has carried the drops {:.3} m, {:.3} m",
+                            drift[0], drift[1]
+                        )
+                    } else {
+                        String::new()
+                    }
+                )
+            });
+            (a.min, a.max, missed)
+        }
+        None => (
+            [
+                lo.x - params.margin - drift[0],
+                lo.y - params.margin - drift[1],
+            ],
+            [
+                hi.x + params.margin - drift[0],
+                hi.y + params.margin - drift[1],
+            ],
+            None,
+        ),
     }
 }

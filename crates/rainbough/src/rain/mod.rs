@@ -32,7 +32,8 @@
 //! Where things are: the parameters and model choices in `params.rs`, the
 //! schedule and wind in `schedule.rs`, drop sizes in `sizes.rs`, the drops
 //! in the air in `drops.rs`, setting up, spawning and advancing in
-//! `emitter.rs`, the drag law in [`drag`].
+//! `emitter.rs`, changes while the rain falls (the viewer's controls) in
+//! `steer.rs`, the drag law in [`drag`].
 
 pub mod drag;
 mod drops;
@@ -40,6 +41,7 @@ mod emitter;
 mod params;
 mod schedule;
 mod sizes;
+mod steer;
 
 use rand_pcg::Pcg64;
 
@@ -83,6 +85,8 @@ pub struct Rain {
     air: Option<glam::DVec3>,
     /// The gravity of the last advance, whose direction is the vertical.
     gravity: glam::DVec3,
+    /// The scene's rest bounds the spawn area is placed over, m.
+    bounds: (glam::DVec3, glam::DVec3),
 }
 
 /// What [`Rain::spawn`] added.

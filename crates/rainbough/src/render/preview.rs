@@ -13,6 +13,43 @@ use image::{Rgb, RgbImage, RgbaImage};
 use super::pov::{camera_pose, leaf_texture, leaf_water_mesh};
 use crate::world::{LeafId, World};
 
+/// Where a picture is taken from: the eye, the point looked at, and the
+/// horizontal field of view; up is +z. The renderers start from the
+/// scene's ([`ViewCamera::of_scene`]); the viewer moves it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ViewCamera {
+    /// The eye, m.
+    pub eye: DVec3,
+    /// The point looked at, m.
+    pub target: DVec3,
+    /// Horizontal field of view, degrees.
+    pub fov_deg: f64,
+}
+
+impl ViewCamera {
+    /// The scene's camera (`[camera]`, or the framing of the scene's
+    /// bounds it defaults to), as POV-Ray gets it.
+    #[must_use]
+    pub fn of_scene(world: &World) -> Self {
+        let (eye, target, fov_deg) = camera_pose(world);
+        Self {
+            eye,
+            target,
+            fov_deg,
+        }
+    }
+
+    /// The view ray (origin, unit direction) through the point `(x, y)`
+    /// of a `width` x `height` picture, in pixels from its top left corner.
+    #[must_use]
+    pub fn ray(&self, x: f64, y: f64, width: u32, height: u32) -> (DVec3, DVec3) {
+        let c = Camera::looking(self, (DVec3::ZERO, DVec3::ONE), width, height);
+        let sx = (x / c.width * 2.0 - 1.0) * c.tan_h;
+        let sy = (1.0 - y / c.height * 2.0) * c.tan_v;
+        (self.eye, (c.forward + c.right * sx + c.up * sy).normalize())
+    }
+}
+
 /// The scene's camera as both preview renderers use it.
 pub(crate) struct Camera {
     pub(crate) eye: DVec3,
@@ -28,12 +65,27 @@ pub(crate) struct Camera {
 
 impl Camera {
     pub(crate) fn new(world: &World, width: u32, height: u32) -> Self {
-        let (eye, look, fov) = camera_pose(world);
+        Self::looking(
+            &ViewCamera::of_scene(world),
+            world.rest_bounds(),
+            width,
+            height,
+        )
+    }
+
+    /// The camera `view` over a scene whose rest bounds are `(lo, hi)`
+    /// (they set the near plane).
+    pub(crate) fn looking(
+        view: &ViewCamera,
+        (lo, hi): (DVec3, DVec3),
+        width: u32,
+        height: u32,
+    ) -> Self {
+        let (eye, look, fov) = (view.eye, view.target, view.fov_deg);
         let forward = (look - eye).normalize_or(DVec3::Y);
         let right = forward.cross(DVec3::Z).normalize_or(DVec3::X);
         let up = right.cross(forward);
         let tan_h = (0.5 * fov.to_radians()).tan();
-        let (lo, hi) = world.rest_bounds();
         Self {
             eye,
             right,

@@ -1,8 +1,16 @@
 //! The GPU preview renderer (cargo feature `gpu`): the look of the software
 //! preview ([`super::preview`]), drawn with wgpu on any Vulkan adapter, a
 //! GPU or, headless on a machine without one, Mesa's software Vulkan
-//! (lavapipe, Debian package `mesa-vulkan-drivers`). The same renderer is
-//! meant to drive an interactive viewer.
+//! (lavapipe, Debian package `mesa-vulkan-drivers`). The same renderer
+//! draws the interactive viewer's window: it can start on a device the
+//! viewer made for its window ([`GpuPreview::with_device`]), draw a frame
+//! from any camera ([`GpuPreview::draw`]) and copy it into a window's
+//! texture ([`GpuPreview::blit`]).
+//!
+//! A frame is taken from the world in one go ([`GpuFrame::of`]: the
+//! geometry in world coordinates and the leaves' wet textures) and drawn
+//! from it, so the viewer takes it on the simulation's thread and draws it
+//! on the window's.
 //!
 //! Passes per frame: a shadow mask (the solid triangles pressed onto the
 //! ground along the light), the sky and ground, bark and foliage, the
@@ -14,9 +22,13 @@ use glam::DVec3;
 use image::{Rgb, RgbImage, RgbaImage};
 use wgpu::util::DeviceExt;
 
-use super::pov::{leaf_texture, leaf_water_mesh};
-use super::preview::{Camera, lighting};
-use crate::world::{LeafId, World};
+mod blit;
+mod frame;
+
+pub use frame::GpuFrame;
+
+use super::preview::{Camera, ViewCamera};
+use crate::world::World;
 
 /// Why the GPU renderer cannot start.
 #[derive(Debug, thiserror::Error)]
@@ -47,80 +59,25 @@ const MASK: wgpu::TextureFormat = wgpu::TextureFormat::R8Unorm;
 /// Bytes of a vertex: position, texture coordinates, colour (f32 each).
 const VERTEX_BYTES: u64 = 9 * 4;
 
-#[derive(Default)]
-struct Mesh {
-    bytes: Vec<u8>,
-    count: u32,
-}
-
-impl Mesh {
-    fn push(&mut self, p: DVec3, uv: [f64; 2], colour: [f64; 4]) {
-        for v in p
-            .to_array()
-            .into_iter()
-            .chain(uv)
-            .chain(colour)
-            .map(|x| x as f32)
-        {
-            self.bytes.extend_from_slice(&v.to_le_bytes());
-        }
-        self.count += 1;
-    }
-
-    fn triangle(&mut self, p: [DVec3; 3], uv: [[f64; 2]; 3], colour: [f64; 4]) {
-        for k in 0..3 {
-            self.push(p[k], uv[k], colour);
-        }
-    }
-}
-
-/// A headless wgpu renderer of a fixed frame size.
-pub struct GpuPreview {
-    device: wgpu::Device,
-    queue: wgpu::Queue,
-    adapter: String,
+/// The textures a frame is drawn into, of the frame's size.
+struct Targets {
     width: u32,
     height: u32,
     colour: wgpu::Texture,
     depth: wgpu::TextureView,
     mask: wgpu::Texture,
-    globals: wgpu::Buffer,
-    globals_group: wgpu::BindGroup,
-    texture_layout: wgpu::BindGroupLayout,
-    sampler: wgpu::Sampler,
-    white: wgpu::BindGroup,
     mask_group: wgpu::BindGroup,
-    solid: wgpu::RenderPipeline,
-    leaf: wgpu::RenderPipeline,
-    water: wgpu::RenderPipeline,
-    streak: wgpu::RenderPipeline,
-    shadow: wgpu::RenderPipeline,
-    background: wgpu::RenderPipeline,
     readback: wgpu::Buffer,
-    /// Each leaf kind's dry texture, uploaded once.
-    dry: Vec<Option<wgpu::BindGroup>>,
 }
 
-impl GpuPreview {
-    /// Starts wgpu on the first Vulkan adapter for `width` x `height`
-    /// frames.
-    pub fn new(width: u32, height: u32) -> Result<Self, GpuError> {
-        let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
-        desc.backends = wgpu::Backends::VULKAN;
-        let instance = wgpu::Instance::new(desc);
-        let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
-            power_preference: wgpu::PowerPreference::HighPerformance,
-            ..Default::default()
-        }))
-        .map_err(|e| GpuError::NoAdapter(e.to_string()))?;
-        let info = adapter.get_info();
-        let name = format!("{} ({:?})", info.name, info.device_type);
-        let (device, queue) =
-            pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor::default()))
-                .map_err(|e| GpuError::Device {
-                    adapter: name.clone(),
-                    reason: e.to_string(),
-                })?;
+impl Targets {
+    fn new(
+        device: &wgpu::Device,
+        texture_layout: &wgpu::BindGroupLayout,
+        sampler: &wgpu::Sampler,
+        width: u32,
+        height: u32,
+    ) -> Self {
         let target = |format, usage| {
             device.create_texture(&wgpu::TextureDescriptor {
                 label: None,
@@ -139,7 +96,9 @@ impl GpuPreview {
         };
         let colour = target(
             COLOUR,
-            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+            wgpu::TextureUsages::RENDER_ATTACHMENT
+                | wgpu::TextureUsages::COPY_SRC
+                | wgpu::TextureUsages::TEXTURE_BINDING,
         );
         let depth = target(DEPTH, wgpu::TextureUsages::RENDER_ATTACHMENT)
             .create_view(&wgpu::TextureViewDescriptor::default());
@@ -147,6 +106,130 @@ impl GpuPreview {
             MASK,
             wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
         );
+        let mask_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: None,
+            layout: texture_layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: wgpu::BindingResource::TextureView(
+                        &mask.create_view(&wgpu::TextureViewDescriptor::default()),
+                    ),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wgpu::BindingResource::Sampler(sampler),
+                },
+            ],
+        });
+        let readback = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("readback"),
+            size: u64::from(padded_row(width)) * u64::from(height),
+            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+            mapped_at_creation: false,
+        });
+        Self {
+            width,
+            height,
+            colour,
+            depth,
+            mask,
+            mask_group,
+            readback,
+        }
+    }
+}
+
+/// Bytes of a row of the read-back buffer: wgpu copies rows 256 bytes
+/// apart.
+fn padded_row(width: u32) -> u32 {
+    (width * 4).div_ceil(256) * 256
+}
+
+/// What [`GpuPreview::draw`] draws of a frame (the viewer's toggles):
+/// everything by default.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Layers {
+    /// The bark and the mesh file's foliage.
+    pub bark: bool,
+    /// The leaves.
+    pub leaves: bool,
+    /// The leaves' wet textures (off: the dry texture).
+    pub wet: bool,
+    /// The water on the leaves.
+    pub water: bool,
+    /// The rain streaks.
+    pub streaks: bool,
+}
+
+impl Default for Layers {
+    fn default() -> Self {
+        Self {
+            bark: true,
+            leaves: true,
+            wet: true,
+            water: true,
+            streaks: true,
+        }
+    }
+}
+
+/// A wgpu renderer of the GPU preview's frames, headless or for a window.
+pub struct GpuPreview {
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    adapter: String,
+    targets: Targets,
+    globals: wgpu::Buffer,
+    globals_group: wgpu::BindGroup,
+    texture_layout: wgpu::BindGroupLayout,
+    sampler: wgpu::Sampler,
+    white: wgpu::BindGroup,
+    solid: wgpu::RenderPipeline,
+    leaf: wgpu::RenderPipeline,
+    water: wgpu::RenderPipeline,
+    streak: wgpu::RenderPipeline,
+    shadow: wgpu::RenderPipeline,
+    background: wgpu::RenderPipeline,
+    /// Each leaf kind's dry texture, uploaded once.
+    dry: Vec<Option<wgpu::BindGroup>>,
+    /// The copy into a window's texture, made for its format on first use.
+    blit: Option<blit::Blit>,
+}
+
+impl GpuPreview {
+    /// Starts wgpu on the first Vulkan adapter for `width` x `height`
+    /// frames.
+    pub fn new(width: u32, height: u32) -> Result<Self, GpuError> {
+        let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
+        desc.backends = wgpu::Backends::VULKAN;
+        let instance = wgpu::Instance::new(desc);
+        let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+            power_preference: wgpu::PowerPreference::HighPerformance,
+            ..Default::default()
+        }))
+        .map_err(|e| GpuError::NoAdapter(e.to_string()))?;
+        let name = adapter_name(&adapter);
+        let (device, queue) =
+            pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor::default()))
+                .map_err(|e| GpuError::Device {
+                    adapter: name.clone(),
+                    reason: e.to_string(),
+                })?;
+        Ok(Self::with_device(device, queue, name, width, height))
+    }
+
+    /// The renderer on a device made elsewhere (the viewer's, which also
+    /// presents to its window), for `width` x `height` frames; `adapter`
+    /// names the adapter in messages.
+    #[must_use]
+    pub fn with_device(
+        device: wgpu::Device,
+        queue: wgpu::Queue,
+        adapter: String,
+        width: u32,
+        height: u32,
+    ) -> Self {
         let globals = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("globals"),
             size: 8 * 16,
@@ -312,41 +395,15 @@ impl GpuPreview {
             Some((true, Always)),
             false,
         );
-        let padded = (width * 4).div_ceil(256) * 256;
-        let readback = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("readback"),
-            size: u64::from(padded) * u64::from(height),
-            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-            mapped_at_creation: false,
-        });
+        let targets = Targets::new(&device, &texture_layout, &sampler, width, height);
         let mut white_img = RgbaImage::new(1, 1);
         white_img.put_pixel(0, 0, image::Rgba([255; 4]));
-        let this = Self {
+        Self {
             white: Self::group_of(&device, &queue, &texture_layout, &sampler, &white_img),
-            mask_group: device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: None,
-                layout: &texture_layout,
-                entries: &[
-                    wgpu::BindGroupEntry {
-                        binding: 0,
-                        resource: wgpu::BindingResource::TextureView(
-                            &mask.create_view(&wgpu::TextureViewDescriptor::default()),
-                        ),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 1,
-                        resource: wgpu::BindingResource::Sampler(&sampler),
-                    },
-                ],
-            }),
             device,
             queue,
-            adapter: name,
-            width,
-            height,
-            colour,
-            depth,
-            mask,
+            adapter,
+            targets,
             globals,
             globals_group,
             texture_layout,
@@ -357,16 +414,52 @@ impl GpuPreview {
             streak,
             shadow,
             background,
-            readback,
             dry: Vec::new(),
-        };
-        Ok(this)
+            blit: None,
+        }
     }
 
     /// The adapter's name and kind (for example llvmpipe, a CPU).
     #[must_use]
     pub fn adapter(&self) -> &str {
         &self.adapter
+    }
+
+    /// The size of the frames, pixels.
+    #[must_use]
+    pub fn size(&self) -> (u32, u32) {
+        (self.targets.width, self.targets.height)
+    }
+
+    /// Draws `width` x `height` frames from now on (a resized window).
+    pub fn resize(&mut self, width: u32, height: u32) {
+        if (width, height) != self.size() {
+            self.targets = Targets::new(
+                &self.device,
+                &self.texture_layout,
+                &self.sampler,
+                width,
+                height,
+            );
+        }
+    }
+
+    /// Uploads the dry texture of each of the world's leaf kinds (once for
+    /// a world; [`GpuPreview::render_frame`] does it when needed).
+    pub fn load_leaf_kinds(&mut self, world: &World) {
+        self.dry = world
+            .templates
+            .iter()
+            .map(|t| {
+                Some(Self::group_of(
+                    &self.device,
+                    &self.queue,
+                    &self.texture_layout,
+                    &self.sampler,
+                    &t.textures.dry,
+                ))
+            })
+            .collect();
     }
 
     fn group_of(
@@ -413,7 +506,7 @@ impl GpuPreview {
         })
     }
 
-    fn buffer(&self, mesh: &Mesh) -> Option<wgpu::Buffer> {
+    fn buffer(&self, mesh: &frame::Mesh) -> Option<wgpu::Buffer> {
         (mesh.count > 0).then(|| {
             self.device
                 .create_buffer_init(&wgpu::util::BufferInitDescriptor {
@@ -424,104 +517,78 @@ impl GpuPreview {
         })
     }
 
-    /// Renders the world as it is now.
+    /// Renders the world as it is now from the scene's camera.
     pub fn render_frame(&mut self, world: &World) -> Result<RgbImage, GpuError> {
-        let cam = Camera::new(world, self.width, self.height);
-        let (light, floor, centre, size) = lighting(world);
+        if self.dry.len() != world.templates.len() {
+            self.load_leaf_kinds(world);
+        }
+        self.draw(
+            &GpuFrame::of(world),
+            &ViewCamera::of_scene(world),
+            Layers::default(),
+        );
+        self.read_back()
+    }
+
+    /// Draws `layers` of `frame` from `camera` into the renderer's frame (read it with
+    /// [`GpuPreview::read_back`], or copy it to a window with
+    /// [`GpuPreview::blit`]). The leaf kinds must be loaded
+    /// ([`GpuPreview::load_leaf_kinds`]).
+    pub fn draw(&mut self, frame: &GpuFrame, camera: &ViewCamera, layers: Layers) {
+        let (width, height) = self.size();
+        let cam = Camera::looking(camera, frame.bounds, width, height);
         let v4 = |v: DVec3, w: f64| [v.x, v.y, v.z, w];
         let globals: Vec<u8> = [
             v4(cam.eye, 1.0),
             v4(cam.right, 0.0),
             v4(cam.up, 0.0),
             v4(cam.forward, 0.0),
-            [cam.tan_h, cam.tan_v, cam.near, floor],
-            v4(light, 0.0),
-            v4(centre, size),
-            [f64::from(self.width), f64::from(self.height), 0.0, 0.0],
+            [cam.tan_h, cam.tan_v, cam.near, frame.floor],
+            v4(frame.light, 0.0),
+            v4(frame.centre, frame.size),
+            [f64::from(width), f64::from(height), 0.0, 0.0],
         ]
         .iter()
         .flatten()
         .flat_map(|&x| (x as f32).to_le_bytes())
         .collect();
         self.queue.write_buffer(&self.globals, 0, &globals);
-        if self.dry.len() != world.templates.len() {
-            self.dry = world.templates.iter().map(|_| None).collect();
-        }
-        // Geometry of the frame.
-        let (mut bark, mut foliage) = (Vec::new(), Vec::new());
-        world.deformed_bark(&mut bark, &mut foliage);
-        let mut solid = Mesh::default();
-        let mut bark_shadow = Mesh::default();
-        let press = |p: DVec3| p - light * ((p.z - floor) / light.z.max(1e-3));
-        let no_uv = [[0.0; 2]; 3];
-        for tri in &world.bark.triangles {
-            let p = tri.map(|i| bark[i as usize]);
-            solid.triangle(p, no_uv, [0.36, 0.25, 0.16, 1.0]);
-            bark_shadow.triangle(p.map(press), no_uv, [1.0; 4]);
-        }
-        for tri in &world.foliage.triangles {
-            let p = tri.map(|i| foliage[i as usize]);
-            solid.triangle(p, no_uv, [0.2, 0.4, 0.12, 1.0]);
-        }
-        let mut leaves = Vec::with_capacity(world.leaves.len());
-        let mut pos = Vec::new();
-        for (k, leaf) in world.leaves.iter().enumerate() {
-            let template = &world.templates[leaf.template];
-            leaf.world_mesh(&world.rods, template, &mut pos);
-            let (mut mesh, mut shadow) = (Mesh::default(), Mesh::default());
-            for tri in &template.mesh.triangles {
-                let uv = tri.map(|i| template.mesh.uvs[i as usize]);
-                let p = tri.map(|i| pos[i as usize]);
-                mesh.triangle(p, uv, [1.0; 4]);
-                shadow.triangle(p.map(press), uv, [1.0; 4]);
-            }
-            if self.dry[leaf.template].is_none() {
-                self.dry[leaf.template] = Some(Self::group_of(
-                    &self.device,
-                    &self.queue,
-                    &self.texture_layout,
-                    &self.sampler,
-                    &template.textures.dry,
-                ));
-            }
-            let lw = world.leaves.water(LeafId::new(k));
-            let group = (lw.is_wet()).then(|| {
-                Self::group_of(
-                    &self.device,
-                    &self.queue,
-                    &self.texture_layout,
-                    &self.sampler,
-                    &leaf_texture(world, k),
-                )
-            });
-            leaves.push((self.buffer(&mesh), self.buffer(&shadow), mesh.count, group));
-        }
-        let mut water = Mesh::default();
-        for k in 0..world.leaves.len() {
-            if world.leaves.water(LeafId::new(k)).drops.is_empty() {
-                continue;
-            }
-            let (pts, tris) = leaf_water_mesh(world, k);
-            for tri in tris {
-                water.triangle(tri.map(|i| pts[i as usize]), no_uv, [1.0; 4]);
-            }
-        }
-        let mut streaks = Mesh::default();
-        let drops = &world.rain.drops;
-        for i in 0..drops.len() {
-            // Tail `a` transparent, head `b` (the drop) at full strength:
-            // a wedge, as the software preview draws it.
-            let (a, b, _) = drops.streak(i, world.scene.rain.shutter);
-            streaks.push(a, [0.0; 2], [1.0, 1.0, 1.0, 0.0]);
-            streaks.push(b, [0.0; 2], [1.0; 4]);
-        }
-        let (solid_buf, bark_shadow_buf) = (self.buffer(&solid), self.buffer(&bark_shadow));
-        let (water_buf, streak_buf) = (self.buffer(&water), self.buffer(&streaks));
+        let no_leaves: &[frame::LeafFrame] = &[];
+        let shown = if layers.leaves {
+            &frame.leaves[..]
+        } else {
+            no_leaves
+        };
+        let leaves: Vec<_> = shown
+            .iter()
+            .map(|leaf| {
+                let wet = leaf.wet.as_ref().filter(|_| layers.wet).map(|img| {
+                    Self::group_of(
+                        &self.device,
+                        &self.queue,
+                        &self.texture_layout,
+                        &self.sampler,
+                        img,
+                    )
+                });
+                (self.buffer(&leaf.mesh), self.buffer(&leaf.shadow), wet)
+            })
+            .collect();
+        let shown = |on: bool, mesh| if on { self.buffer(mesh) } else { None };
+        let (solid_buf, bark_shadow_buf) = (
+            shown(layers.bark, &frame.solid),
+            shown(layers.bark, &frame.bark_shadow),
+        );
+        let (water_buf, streak_buf) = (
+            shown(layers.water, &frame.water),
+            shown(layers.streaks, &frame.streaks),
+        );
 
         let mut enc = self
             .device
             .create_command_encoder(&wgpu::CommandEncoderDescriptor::default());
         let mask_view = self
+            .targets
             .mask
             .create_view(&wgpu::TextureViewDescriptor::default());
         {
@@ -546,19 +613,20 @@ impl GpuPreview {
             if let Some(b) = &bark_shadow_buf {
                 pass.set_bind_group(1, &self.white, &[]);
                 pass.set_vertex_buffer(0, b.slice(..));
-                pass.draw(0..bark_shadow.count, 0..1);
+                pass.draw(0..frame.bark_shadow.count, 0..1);
             }
-            for (k, leaf) in world.leaves.iter().enumerate() {
+            for (leaf, (_, shadow, _)) in frame.leaves.iter().zip(&leaves) {
                 // The outline cuts the shadow, as in the software preview.
-                let (_, shadow, count, _) = &leaves[k];
-                if let (Some(b), Some(dry)) = (shadow, &self.dry[leaf.template]) {
+                let dry = self.dry.get(leaf.template).and_then(Option::as_ref);
+                if let (Some(b), Some(dry)) = (shadow, dry) {
                     pass.set_bind_group(1, dry, &[]);
                     pass.set_vertex_buffer(0, b.slice(..));
-                    pass.draw(0..*count, 0..1);
+                    pass.draw(0..leaf.shadow.count, 0..1);
                 }
             }
         }
         let colour_view = self
+            .targets
             .colour
             .create_view(&wgpu::TextureViewDescriptor::default());
         {
@@ -574,7 +642,7 @@ impl GpuPreview {
                     },
                 })],
                 depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view: &self.depth,
+                    view: &self.targets.depth,
                     depth_ops: Some(wgpu::Operations {
                         load: wgpu::LoadOp::Clear(1.0),
                         store: wgpu::StoreOp::Store,
@@ -587,60 +655,75 @@ impl GpuPreview {
             });
             pass.set_bind_group(0, &self.globals_group, &[]);
             pass.set_pipeline(&self.background);
-            pass.set_bind_group(1, &self.mask_group, &[]);
+            pass.set_bind_group(1, &self.targets.mask_group, &[]);
             pass.draw(0..3, 0..1);
             if let Some(b) = &solid_buf {
                 pass.set_pipeline(&self.solid);
                 pass.set_bind_group(1, &self.white, &[]);
                 pass.set_vertex_buffer(0, b.slice(..));
-                pass.draw(0..solid.count, 0..1);
+                pass.draw(0..frame.solid.count, 0..1);
             }
             pass.set_pipeline(&self.leaf);
-            for (k, leaf) in world.leaves.iter().enumerate() {
-                let (mesh, _, count, group) = &leaves[k];
-                let group = group.as_ref().or(self.dry[leaf.template].as_ref());
-                if let (Some(b), Some(g)) = (mesh, group) {
+            for (leaf, (mesh, _, wet)) in frame.leaves.iter().zip(&leaves) {
+                let dry = self.dry.get(leaf.template).and_then(Option::as_ref);
+                if let (Some(b), Some(g)) = (mesh, wet.as_ref().or(dry)) {
                     pass.set_bind_group(1, g, &[]);
                     pass.set_vertex_buffer(0, b.slice(..));
-                    pass.draw(0..*count, 0..1);
+                    pass.draw(0..leaf.mesh.count, 0..1);
                 }
             }
             pass.set_bind_group(1, &self.white, &[]);
             if let Some(b) = &water_buf {
                 pass.set_pipeline(&self.water);
                 pass.set_vertex_buffer(0, b.slice(..));
-                pass.draw(0..water.count, 0..1);
+                pass.draw(0..frame.water.count, 0..1);
             }
             if let Some(b) = &streak_buf {
                 pass.set_pipeline(&self.streak);
                 pass.set_vertex_buffer(0, b.slice(..));
-                pass.draw(0..streaks.count, 0..1);
+                pass.draw(0..frame.streaks.count, 0..1);
             }
         }
-        let padded = (self.width * 4).div_ceil(256) * 256;
+        self.queue.submit([enc.finish()]);
+    }
+
+    /// The last frame drawn, read back from the GPU as an RGB image.
+    pub fn read_back(&self) -> Result<RgbImage, GpuError> {
+        let Targets {
+            width,
+            height,
+            colour,
+            readback,
+            ..
+        } = &self.targets;
+        let (width, height) = (*width, *height);
+        let padded = padded_row(width);
+        let mut enc = self
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor::default());
         enc.copy_texture_to_buffer(
             wgpu::TexelCopyTextureInfo {
-                texture: &self.colour,
+                texture: colour,
                 mip_level: 0,
                 origin: wgpu::Origin3d::ZERO,
                 aspect: wgpu::TextureAspect::All,
             },
             wgpu::TexelCopyBufferInfo {
-                buffer: &self.readback,
+                buffer: readback,
                 layout: wgpu::TexelCopyBufferLayout {
                     offset: 0,
                     bytes_per_row: Some(padded),
-                    rows_per_image: Some(self.height),
+                    rows_per_image: Some(height),
                 },
             },
             wgpu::Extent3d {
-                width: self.width,
-                height: self.height,
+                width,
+                height,
                 depth_or_array_layers: 1,
             },
         );
         self.queue.submit([enc.finish()]);
-        let slice = self.readback.slice(..);
+        let slice = readback.slice(..);
         let (tx, rx) = std::sync::mpsc::channel();
         slice.map_async(wgpu::MapMode::Read, move |r| {
             let _ = tx.send(r);
@@ -651,30 +734,60 @@ impl GpuPreview {
         rx.recv()
             .map_err(|e| GpuError::Readback(e.to_string()))?
             .map_err(|e| GpuError::Readback(e.to_string()))?;
-        let mut img = RgbImage::new(self.width, self.height);
+        let mut img = RgbImage::new(width, height);
         {
             let data = slice
                 .get_mapped_range()
                 .map_err(|e| GpuError::Readback(e.to_string()))?;
-            for y in 0..self.height {
+            for y in 0..height {
                 let row = &data[(y * padded) as usize..];
-                for x in 0..self.width {
+                for x in 0..width {
                     let p = &row[(x * 4) as usize..(x * 4 + 3) as usize];
                     img.put_pixel(x, y, Rgb([p[0], p[1], p[2]]));
                 }
             }
         }
-        self.readback.unmap();
+        readback.unmap();
         Ok(img)
     }
+
+    /// Records into `encoder` a copy of the last frame drawn onto `target`,
+    /// a view of a texture of the frame's size in `format` (a window's
+    /// surface texture). The pixels' values are copied as they are: give
+    /// a view without an sRGB encoding (the frame already holds the
+    /// preview's display colours).
+    pub fn blit(
+        &mut self,
+        encoder: &mut wgpu::CommandEncoder,
+        target: &wgpu::TextureView,
+        format: wgpu::TextureFormat,
+    ) {
+        if self.blit.as_ref().is_none_or(|b| b.format != format) {
+            self.blit = Some(blit::Blit::new(&self.device, format));
+        }
+        let view = self
+            .targets
+            .colour
+            .create_view(&wgpu::TextureViewDescriptor::default());
+        if let Some(b) = &self.blit {
+            b.record(&self.device, encoder, &view, target);
+        }
+    }
+}
+
+/// An adapter's name and kind, for messages.
+#[must_use]
+pub fn adapter_name(adapter: &wgpu::Adapter) -> String {
+    let info = adapter.get_info();
+    format!("{} ({:?})", info.name, info.device_type)
 }
 
 impl super::FrameRenderer for GpuPreview {
     fn draw(&mut self, world: &World, width: u32, height: u32) -> Result<RgbImage, String> {
-        if (width, height) != (self.width, self.height) {
+        if (width, height) != self.size() {
+            let (w, h) = self.size();
             return Err(format!(
-                "the GPU preview was started for {} x {} frames, not {width} x {height}",
-                self.width, self.height
+                "the GPU preview was started for {w} x {h} frames, not {width} x {height}"
             ));
         }
         self.render_frame(world).map_err(|e| e.to_string())
