@@ -37,6 +37,9 @@ pub enum Command {
     /// Render the POV-Ray scenes of a run into frames/ (resuming where an
     /// earlier render stopped) and make rain.mp4 and rain.gif.
     Render(RenderArgs),
+    /// Watch and steer a scene live in a window (a build with the `viewer`
+    /// feature): orbit, rain and wind controls, poke a leaf.
+    View(ViewArgs),
     /// Write a commented starter scene.
     Init(InitArgs),
     /// List the built-in scenes.
@@ -183,6 +186,45 @@ pub fn check_size((width, height): (u32, u32)) -> anyhow::Result<()> {
         }
     }
     Ok(())
+}
+
+#[derive(Args, Debug)]
+pub struct ViewArgs {
+    #[command(flatten)]
+    pub scene: SceneArgs,
+    /// Commands to run with the window open, one a line: wait SECONDS,
+    /// orbit YAW_DEG PITCH_DEG, zoom FACTOR, rain MM_PER_H, wind X Y Z,
+    /// poke LEAF IX IY IZ, select LEAF, pause, play, step FRAMES,
+    /// screenshot PATH, quit.
+    #[arg(long)]
+    pub script: Option<PathBuf>,
+    /// Window width in pixels.
+    #[arg(long, default_value_t = 1280)]
+    pub width: u32,
+    /// Window height in pixels.
+    #[arg(long, default_value_t = 800)]
+    pub height: u32,
+    /// Seed, overriding the scene.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Start paused (at t = 0).
+    #[arg(long)]
+    pub paused: bool,
+    /// Hide the controls panel.
+    #[arg(long)]
+    pub no_panel: bool,
+    /// Draw as fast as the adapter can instead of at the display's
+    /// refresh rate.
+    #[arg(long)]
+    pub no_vsync: bool,
+    /// Folder for screenshots (P) and recordings [default: view].
+    #[arg(long, default_value = "view")]
+    pub out: PathBuf,
+    /// At the end, write the selected (or poked) leaf's tip displacement
+    /// at every simulated frame to this CSV file: time_s, leaf,
+    /// tip_displacement_m.
+    #[arg(long)]
+    pub tip_csv: Option<PathBuf>,
 }
 
 #[derive(Args, Debug)]

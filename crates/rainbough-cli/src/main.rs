@@ -3,7 +3,8 @@
 //!
 //! Layout: [`args`] holds the clap types and their conversions into the
 //! library's configurations, `commands/` one file per subcommand (or
-//! family), [`output`] stdout, JSON and progress bars.
+//! family), [`output`] stdout, JSON and progress bars, `viewer/` the
+//! window of `rainbough view` (feature `viewer`).
 //!
 //! Exit codes: 0 success, 1 the simulation failed (for example it became
 //! unstable), 2 bad input (arguments, parameters, files).
@@ -12,6 +13,8 @@
 mod output;
 mod args;
 mod commands;
+#[cfg(feature = "viewer")]
+mod viewer;
 
 use std::process::ExitCode;
 
@@ -36,6 +39,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Command::Validate(args) => commands::validate::validate(&args),
         Command::Init(args) => commands::init::init(&args),
         Command::Render(args) => commands::render::render(&args),
+        Command::View(args) => commands::view::view(&args),
         Command::Scenes => commands::scenes::scenes(),
         Command::Bench(bench) => match bench {
             BenchCommand::Rod(args) => commands::bench::rod::rod(&args),

@@ -7,6 +7,7 @@ pub mod render;
 pub mod run;
 pub mod scenes;
 pub mod validate;
+pub mod view;
 
 use anyhow::Context as _;
 use rainbough::mesh::MeshImport;

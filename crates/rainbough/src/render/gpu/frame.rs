@@ -162,6 +162,22 @@ impl GpuFrame {
         }
     }
 
+    /// The centre of leaf `k`'s mesh and the radius about it that holds
+    /// the mesh, m; none for a leaf the frame does not have.
+    #[must_use]
+    pub fn leaf_bounds(&self, k: usize) -> Option<(DVec3, f64)> {
+        let mesh = &self.leaves.get(k)?.mesh;
+        let points: Vec<DVec3> = (0..mesh.count as usize / 3)
+            .flat_map(|t| mesh.positions(t))
+            .collect();
+        if points.is_empty() {
+            return None;
+        }
+        let centre = points.iter().sum::<DVec3>() / points.len() as f64;
+        let radius = points.iter().map(|p| p.distance(centre)).fold(0.0, f64::max);
+        Some((centre, radius))
+    }
+
     /// The leaf the ray from `origin` along `dir` meets first, and how far
     /// along the ray (in units of `dir`); none if it meets no leaf. The
     /// leaves are tested as drawn (the whole mesh, not its texture's
