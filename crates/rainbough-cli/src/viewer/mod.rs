@@ -329,7 +329,9 @@ impl Running {
             }
             WindowEvent::RedrawRequested => self.redraw(event_loop)?,
             WindowEvent::ModifiersChanged(m) => self.mouse.shift = m.state().shift_key(),
-            WindowEvent::MouseInput { state, button, .. } => self.mouse_button(state, button, consumed),
+            WindowEvent::MouseInput { state, button, .. } => {
+                self.mouse_button(state, button, consumed)
+            }
             WindowEvent::CursorMoved { position, .. } => self.cursor((position.x, position.y)),
             WindowEvent::MouseWheel { delta, .. } if !consumed => {
                 let notches = match delta {
@@ -416,7 +418,10 @@ impl Running {
     /// along the line of sight.
     fn pick(&mut self) {
         let (w, h) = self.gpu.size();
-        let (origin, dir) = self.camera.view().ray(self.mouse.at.0, self.mouse.at.1, w, h);
+        let (origin, dir) = self
+            .camera
+            .view()
+            .ray(self.mouse.at.0, self.mouse.at.1, w, h);
         match self.frame.leaf_at(origin, dir) {
             Some((k, _)) if self.mouse.shift => {
                 self.send(Control::Poke(k, dir * self.panel.poke_impulse));
@@ -442,9 +447,8 @@ impl Running {
         self.gpu.draw(&self.frame, &camera, self.layers);
         self.capture(event_loop)?;
         let texture = match self.surface.get_current_texture() {
-            wgpu::CurrentSurfaceTexture::Success(t) | wgpu::CurrentSurfaceTexture::Suboptimal(t) => {
-                t
-            }
+            wgpu::CurrentSurfaceTexture::Success(t)
+            | wgpu::CurrentSurfaceTexture::Suboptimal(t) => t,
             wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
                 self.surface.configure(&self.device, &self.config);
                 return Ok(());
@@ -467,7 +471,10 @@ impl Running {
                 fps: self.fps,
                 adapter: self.gpu.adapter(),
                 recording: self.recording.is_some(),
-                script_line: self.script.get(self.next_line.saturating_sub(1)).map(|l| l.number),
+                script_line: self
+                    .script
+                    .get(self.next_line.saturating_sub(1))
+                    .map(|l| l.number),
             };
             extra = egui.paint(
                 &self.window,
@@ -585,9 +592,10 @@ impl Running {
         }
         if std::mem::take(&mut self.panel.screenshot) {
             self.shots += 1;
-            let path = self
-                .out
-                .join(format!("screenshot_{:03}_t{:.2}.png", self.shots, self.frame.time));
+            let path = self.out.join(format!(
+                "screenshot_{:03}_t{:.2}.png",
+                self.shots, self.frame.time
+            ));
             self.save(&path)?;
             eprintln!("view: wrote {}", path.display());
         }

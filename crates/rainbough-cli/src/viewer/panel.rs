@@ -20,9 +20,9 @@ const FONTS: [&str; 3] = [
     "/usr/share/fonts/dejavu/DejaVuSans.ttf",
 ];
 
-/// The default impulse of a shift-click, N s: a few times a large drop's
-/// momentum (4 mm at 9 m/s is about 3e-4 N s).
-const POKE_IMPULSE: f64 = 1e-3;
+/// The default impulse of a shift-click, N s: a large drop's momentum (a
+/// 4 mm drop, 34 mg, at 8.8 m/s).
+const POKE_IMPULSE: f64 = 3e-4;
 
 /// egui on the window.
 pub struct Egui {
@@ -33,7 +33,11 @@ pub struct Egui {
 
 impl Egui {
     /// None (after saying why) when no font is found.
-    pub fn new(window: &Window, device: &wgpu::Device, format: wgpu::TextureFormat) -> Option<Self> {
+    pub fn new(
+        window: &Window,
+        device: &wgpu::Device,
+        format: wgpu::TextureFormat,
+    ) -> Option<Self> {
         let Some(font) = FONTS.iter().find_map(|p| std::fs::read(Path::new(p)).ok()) else {
             eprintln!(
                 "note: no DejaVu Sans font found (apt-get install fonts-dejavu-core): the \
@@ -43,9 +47,10 @@ impl Egui {
         };
         let ctx = egui::Context::default();
         let mut fonts = egui::FontDefinitions::empty();
-        fonts
-            .font_data
-            .insert("dejavu".into(), std::sync::Arc::new(egui::FontData::from_owned(font)));
+        fonts.font_data.insert(
+            "dejavu".into(),
+            std::sync::Arc::new(egui::FontData::from_owned(font)),
+        );
         for family in [egui::FontFamily::Proportional, egui::FontFamily::Monospace] {
             fonts.families.insert(family, vec!["dejavu".into()]);
         }
@@ -58,7 +63,8 @@ impl Egui {
             None,
             None,
         );
-        let renderer = egui_wgpu::Renderer::new(device, format, egui_wgpu::RendererOptions::default());
+        let renderer =
+            egui_wgpu::Renderer::new(device, format, egui_wgpu::RendererOptions::default());
         Some(Self {
             ctx,
             state,
@@ -84,7 +90,8 @@ impl Egui {
     ) -> Vec<wgpu::CommandBuffer> {
         let input = self.state.take_egui_input(window);
         let out = self.ctx.run_pass(input, |ctx| ui(ctx));
-        self.state.handle_platform_output(window, out.platform_output);
+        self.state
+            .handle_platform_output(window, out.platform_output);
         let jobs = self.ctx.tessellate(out.shapes, out.pixels_per_point);
         for (id, deltas) in &out.textures_delta.set {
             for delta in deltas {
@@ -158,8 +165,11 @@ pub struct Panel {
     pub poke_impulse: f64,
     /// P or the button: a screenshot is due.
     pub screenshot: bool,
-    /// The world's (generation) the values were read from.
+    /// The restart the seed was read from.
     generation: Option<u64>,
+    /// A slider is being dragged: its value is the user's, not the
+    /// simulation's.
+    held: bool,
 }
 
 impl Panel {
@@ -174,19 +184,24 @@ impl Panel {
             poke_impulse: POKE_IMPULSE,
             screenshot: false,
             generation: None,
+            held: false,
         };
         p.sync(stats);
         p
     }
 
-    /// The values of a (new) world.
+    /// The values in force in the simulation (a script, a restart or the
+    /// time scale lowered change them too).
     fn sync(&mut self, s: &Stats) {
+        if self.generation != Some(s.generation) {
+            self.seed = s.seed;
+            self.generation = Some(s.generation);
+        }
         self.rain_mm_h = s.rain_mm_h;
         self.wind = s.wind.to_array();
         self.gust = s.gust;
         self.sizes = s.sizes.clone();
-        self.seed = s.seed;
-        self.generation = Some(s.generation);
+        self.time_scale = s.time_scale;
     }
 
     pub fn show(
@@ -197,12 +212,11 @@ impl Panel {
         actions: &mut Vec<Action>,
     ) {
         let s = hud.stats;
-        if self.generation != Some(s.generation) || (self.generation.is_none() && s.frame == 0) {
+        // Before the simulation's first report the stats are empty.
+        if !self.held && s.frame_dt > 0.0 {
             self.sync(s);
         }
-        if s.behind && s.time_scale < self.time_scale {
-            self.time_scale = s.time_scale;
-        }
+        self.held = false;
         egui::Window::new("rainbough")
             .default_pos([12.0, 12.0])
             .default_width(300.0)
@@ -279,12 +293,22 @@ impl Panel {
         }
     }
 
-    fn controls(&mut self, ui: &mut egui::Ui, hud: &Hud, layers: &mut Layers, actions: &mut Vec<Action>) {
+    fn controls(
+        &mut self,
+        ui: &mut egui::Ui,
+        hud: &Hud,
+        layers: &mut Layers,
+        actions: &mut Vec<Action>,
+    ) {
         let s = hud.stats;
         let mut send = |c| actions.push(Action::Control(c));
         ui.horizontal(|ui| {
             if ui.button(if s.paused { "play" } else { "pause" }).clicked() {
-                send(if s.paused { Control::Play } else { Control::Pause });
+                send(if s.paused {
+                    Control::Play
+                } else {
+                    Control::Pause
+                });
             }
             if ui.button("step").clicked() {
                 send(Control::Step(1));
@@ -300,6 +324,7 @@ impl Panel {
                 .logarithmic(true)
                 .text("time scale"),
         );
+        self.held |= scale.dragged();
         if scale.changed() {
             send(Control::TimeScale(self.time_scale));
         }
@@ -309,33 +334,42 @@ impl Panel {
                 .logarithmic(true)
                 .smallest_positive(0.1),
         );
+        self.held |= rain.dragged();
         if rain.drag_stopped() || (rain.changed() && !rain.dragged()) {
             send(Control::Rain(self.rain_mm_h));
         }
         let mut wind = false;
-        for (k, name) in ["wind x, m/s", "wind y, m/s", "wind z, m/s"].iter().enumerate() {
+        for (k, name) in ["wind x, m/s", "wind y, m/s", "wind z, m/s"]
+            .iter()
+            .enumerate()
+        {
             let r = ui.add(egui::Slider::new(&mut self.wind[k], -20.0..=20.0).text(*name));
+            self.held |= r.dragged();
             wind |= r.drag_stopped() || (r.changed() && !r.dragged());
         }
         let r = ui.add(egui::Slider::new(&mut self.gust, 0.0..=10.0).text("gusts, m/s"));
+        self.held |= r.dragged();
         wind |= r.drag_stopped() || (r.changed() && !r.dragged());
         if wind {
             send(Control::Wind(glam::DVec3::from_array(self.wind), self.gust));
         }
-        let sizes_changed = match &mut self.sizes {
-            DropSizes::Fixed { diameter_mm } => ui
-                .add(egui::Slider::new(diameter_mm, 0.5..=5.8).text("drop diameter, mm"))
-                .drag_stopped(),
-            DropSizes::MarshallPalmer { min_mm, max_mm } | DropSizes::Uniform { min_mm, max_mm } => {
-                let a = ui
-                    .add(egui::Slider::new(min_mm, 0.1..=5.0).text("smallest drop, mm"))
-                    .drag_stopped();
-                let b = ui
-                    .add(egui::Slider::new(max_mm, 0.6..=8.0).text("largest drop, mm"))
-                    .drag_stopped();
-                a || b
+        let mut sizes = Vec::new();
+        match &mut self.sizes {
+            DropSizes::Fixed { diameter_mm } => {
+                sizes.push(
+                    ui.add(egui::Slider::new(diameter_mm, 0.5..=5.8).text("drop diameter, mm")),
+                );
             }
-        };
+            DropSizes::MarshallPalmer { min_mm, max_mm }
+            | DropSizes::Uniform { min_mm, max_mm } => {
+                sizes.push(ui.add(egui::Slider::new(min_mm, 0.1..=5.0).text("smallest drop, mm")));
+                sizes.push(ui.add(egui::Slider::new(max_mm, 0.6..=8.0).text("largest drop, mm")));
+            }
+        }
+        self.held |= sizes.iter().any(egui::Response::dragged);
+        let sizes_changed = sizes
+            .iter()
+            .any(|r| r.drag_stopped() || (r.changed() && !r.dragged()));
         if sizes_changed {
             send(Control::Sizes(self.sizes.clone()));
         }
@@ -352,7 +386,11 @@ impl Panel {
                 self.screenshot = true;
             }
             if ui
-                .button(if hud.recording { "stop recording" } else { "record" })
+                .button(if hud.recording {
+                    "stop recording"
+                } else {
+                    "record"
+                })
                 .clicked()
             {
                 actions.push(Action::Record);

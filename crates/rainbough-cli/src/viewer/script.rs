@@ -213,7 +213,10 @@ mod tests {
         assert_eq!(lines.len(), 5);
         assert_eq!(lines[0].number, 2);
         assert_eq!(lines[1].command, Command::Orbit(30.0, -10.0));
-        assert_eq!(lines[2].command, Command::Poke(2, DVec3::new(0.0, 0.0, 1e-4)));
+        assert_eq!(
+            lines[2].command,
+            Command::Poke(2, DVec3::new(0.0, 0.0, 1e-4))
+        );
         assert_eq!(
             lines[3].command,
             Command::Screenshot(PathBuf::from("a b.png"))

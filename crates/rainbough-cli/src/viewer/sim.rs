@@ -402,7 +402,11 @@ impl Sim {
             sim_fps: self.sim_fps,
             stages: self.stages,
             drops_in_air: rain.drops.len(),
-            drops_on_leaves: w.leaves.ids().map(|id| w.leaves.water(id).drops.len()).sum(),
+            drops_on_leaves: w
+                .leaves
+                .ids()
+                .map(|id| w.leaves.water(id).drops.len())
+                .sum(),
             ledger: w.ledger,
             events: w.events,
             rain_mm_h: rain.nominal_rate_mm_h(w.time()),

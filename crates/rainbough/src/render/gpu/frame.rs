@@ -174,7 +174,10 @@ impl GpuFrame {
             return None;
         }
         let centre = points.iter().sum::<DVec3>() / points.len() as f64;
-        let radius = points.iter().map(|p| p.distance(centre)).fold(0.0, f64::max);
+        let radius = points
+            .iter()
+            .map(|p| p.distance(centre))
+            .fold(0.0, f64::max);
         Some((centre, radius))
     }
 
