@@ -319,13 +319,12 @@ impl Running {
         };
         match event {
             WindowEvent::CloseRequested => event_loop.exit(),
-            WindowEvent::Resized(size) => {
-                if size.width > 0 && size.height > 0 {
-                    self.config.width = size.width;
-                    self.config.height = size.height;
-                    self.surface.configure(&self.device, &self.config);
-                    self.gpu.resize(size.width, size.height);
-                }
+            // A minimised window is 0 x 0: keep drawing at the last size.
+            WindowEvent::Resized(size) if size.width > 0 && size.height > 0 => {
+                self.config.width = size.width;
+                self.config.height = size.height;
+                self.surface.configure(&self.device, &self.config);
+                self.gpu.resize(size.width, size.height);
             }
             WindowEvent::RedrawRequested => self.redraw(event_loop)?,
             WindowEvent::ModifiersChanged(m) => self.mouse.shift = m.state().shift_key(),
@@ -663,14 +662,16 @@ impl Running {
         eprintln!(
             "view: {} frames drawn in {wall:.1} s, {:.1} frames/s at {w} x {h} on {}; \
              {} frames simulated, {:.1} frames/s while viewing ({:.1} frames/s stepping alone), \
-             t = {:.2} s",
+             t = {:.2} s; {} pictures taken from the world, {:.1} ms each",
             self.drawn,
             self.drawn as f64 / wall,
             self.gpu.adapter(),
             s.frames_simulated,
             s.frames_simulated as f64 / wall,
             s.frames_simulated as f64 / s.stepping_s.max(1e-9),
-            s.time
+            s.time,
+            s.pictures,
+            s.pictures_s * 1e3 / s.pictures.max(1) as f64
         );
         if let Some(path) = &self.tip_csv {
             let mut csv = String::from("time_s,leaf,tip_displacement_m\n");

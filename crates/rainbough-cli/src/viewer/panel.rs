@@ -287,6 +287,10 @@ impl Panel {
                 ui.monospace(format!("{name:>10} {:8.3}", v * 1e3));
             }
         });
+        ui.label(format!(
+            "picture taken from the world in {:.1} ms",
+            s.picture_s * 1e3
+        ));
         ui.small(hud.adapter);
         if let Some(n) = hud.script_line {
             ui.small(format!("script line {n}"));

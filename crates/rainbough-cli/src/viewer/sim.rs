@@ -81,6 +81,11 @@ pub struct Stats {
     pub sim_fps: f64,
     /// Mean wall time per frame of each stage over the last second, s.
     pub stages: StageTimings,
+    /// Wall time of taking the last picture ([`GpuFrame::of`]), s.
+    pub picture_s: f64,
+    /// Pictures taken, and the wall time they took, s.
+    pub pictures: u64,
+    pub pictures_s: f64,
     pub drops_in_air: usize,
     pub drops_on_leaves: usize,
     pub ledger: WaterLedger,
@@ -137,6 +142,9 @@ pub struct Sim {
     window_start: (Instant, u64, StageTimings),
     sim_fps: f64,
     stages: StageTimings,
+    picture_s: f64,
+    pictures: u64,
+    pictures_s: f64,
 }
 
 impl Sim {
@@ -170,6 +178,9 @@ impl Sim {
             window_start: (Instant::now(), 0, StageTimings::default()),
             sim_fps: 0.0,
             stages: StageTimings::default(),
+            picture_s: 0.0,
+            pictures: 0,
+            pictures_s: 0.0,
         }
     }
 
@@ -345,7 +356,14 @@ impl Sim {
         }
         let changed = self.published != Some(key);
         let wants = self.shared.lock().expect("no poison").want_frame;
-        let frame = (wants && (changed || force)).then(|| GpuFrame::of(&self.world));
+        let frame = (wants && (changed || force)).then(|| {
+            let start = Instant::now();
+            let f = GpuFrame::of(&self.world);
+            self.picture_s = start.elapsed().as_secs_f64();
+            self.pictures += 1;
+            self.pictures_s += self.picture_s;
+            f
+        });
         if frame.is_some() {
             self.published = Some(key);
         }
@@ -401,6 +419,9 @@ impl Sim {
             stepping_s: self.stepping_s,
             sim_fps: self.sim_fps,
             stages: self.stages,
+            picture_s: self.picture_s,
+            pictures: self.pictures,
+            pictures_s: self.pictures_s,
             drops_in_air: rain.drops.len(),
             drops_on_leaves: w
                 .leaves

@@ -17,7 +17,7 @@ const HELD_SPREAD: f64 = 1e12;
 
 impl Rain {
     /// Holds the rain at `mm_h` mm/h from `now` on: the normal curve's peak
-    /// moves to `now` and its spread to [`HELD_SPREAD`] (the perturbation
+    /// moves to `now` and its spread to 1e12 s (the perturbation
     /// still wobbles it). Under the drop-count schedule the drops per
     /// second are the ones that bring `mm_h` over the spawn area.
     pub fn hold_rate(&mut self, now: f64, mm_h: f64) -> Result<(), ParamError> {

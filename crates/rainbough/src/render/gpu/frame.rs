@@ -4,6 +4,8 @@
 //! streaks, and the light and ground. Taking it reads the world; drawing it
 //! does not.
 
+use std::sync::atomic::{AtomicU64, Ordering};
+
 use glam::DVec3;
 use image::RgbaImage;
 
@@ -64,8 +66,13 @@ pub(super) struct LeafFrame {
     pub(super) wet: Option<RgbaImage>,
 }
 
+/// Numbers the frames taken, so a renderer knows a frame it drew before.
+static SERIAL: AtomicU64 = AtomicU64::new(0);
+
 /// A frame of a world, ready to draw from any camera.
 pub struct GpuFrame {
+    /// Which frame taken this is, in this process.
+    pub(super) serial: u64,
     /// The world's frame number when it was taken.
     pub frame: u64,
     /// Simulated time when it was taken, s.
@@ -147,6 +154,7 @@ impl GpuFrame {
             streaks.push(b, [0.0; 2], [1.0; 4]);
         }
         Self {
+            serial: SERIAL.fetch_add(1, Ordering::Relaxed),
             frame: world.frame,
             time: world.time(),
             bounds: world.rest_bounds(),

@@ -195,7 +195,29 @@ pub struct GpuPreview {
     dry: Vec<Option<wgpu::BindGroup>>,
     /// The copy into a window's texture, made for its format on first use.
     blit: Option<blit::Blit>,
+    /// The last frame's uploads, drawn again while the frame is the same.
+    uploaded: Option<Uploaded>,
 }
+
+/// What a frame put on the GPU: kept while the same frame is drawn again
+/// (a camera moving over a paused simulation, or one slower than the
+/// display).
+struct Uploaded {
+    serial: u64,
+    layers: Layers,
+    /// Each leaf's mesh, shadow and wet texture.
+    leaves: Vec<LeafUpload>,
+    solid: Option<wgpu::Buffer>,
+    bark_shadow: Option<wgpu::Buffer>,
+    water: Option<wgpu::Buffer>,
+    streaks: Option<wgpu::Buffer>,
+}
+
+type LeafUpload = (
+    Option<wgpu::Buffer>,
+    Option<wgpu::Buffer>,
+    Option<wgpu::BindGroup>,
+);
 
 impl GpuPreview {
     /// Starts wgpu on the first Vulkan adapter for `width` x `height`
@@ -416,6 +438,7 @@ impl GpuPreview {
             background,
             dry: Vec::new(),
             blit: None,
+            uploaded: None,
         }
     }
 
@@ -553,37 +576,24 @@ impl GpuPreview {
         .flat_map(|&x| (x as f32).to_le_bytes())
         .collect();
         self.queue.write_buffer(&self.globals, 0, &globals);
-        let no_leaves: &[frame::LeafFrame] = &[];
-        let shown = if layers.leaves {
-            &frame.leaves[..]
-        } else {
-            no_leaves
+        if self
+            .uploaded
+            .as_ref()
+            .is_none_or(|u| u.serial != frame.serial || u.layers != layers)
+        {
+            self.uploaded = Some(self.upload(frame, layers));
+        }
+        let Some(Uploaded {
+            leaves,
+            solid: solid_buf,
+            bark_shadow: bark_shadow_buf,
+            water: water_buf,
+            streaks: streak_buf,
+            ..
+        }) = &self.uploaded
+        else {
+            return;
         };
-        let leaves: Vec<_> = shown
-            .iter()
-            .map(|leaf| {
-                let wet = leaf.wet.as_ref().filter(|_| layers.wet).map(|img| {
-                    Self::group_of(
-                        &self.device,
-                        &self.queue,
-                        &self.texture_layout,
-                        &self.sampler,
-                        img,
-                    )
-                });
-                (self.buffer(&leaf.mesh), self.buffer(&leaf.shadow), wet)
-            })
-            .collect();
-        let shown = |on: bool, mesh| if on { self.buffer(mesh) } else { None };
-        let (solid_buf, bark_shadow_buf) = (
-            shown(layers.bark, &frame.solid),
-            shown(layers.bark, &frame.bark_shadow),
-        );
-        let (water_buf, streak_buf) = (
-            shown(layers.water, &frame.water),
-            shown(layers.streaks, &frame.streaks),
-        );
-
         let mut enc = self
             .device
             .create_command_encoder(&wgpu::CommandEncoderDescriptor::default());
@@ -615,7 +625,7 @@ impl GpuPreview {
                 pass.set_vertex_buffer(0, b.slice(..));
                 pass.draw(0..frame.bark_shadow.count, 0..1);
             }
-            for (leaf, (_, shadow, _)) in frame.leaves.iter().zip(&leaves) {
+            for (leaf, (_, shadow, _)) in frame.leaves.iter().zip(leaves) {
                 // The outline cuts the shadow, as in the software preview.
                 let dry = self.dry.get(leaf.template).and_then(Option::as_ref);
                 if let (Some(b), Some(dry)) = (shadow, dry) {
@@ -664,7 +674,7 @@ impl GpuPreview {
                 pass.draw(0..frame.solid.count, 0..1);
             }
             pass.set_pipeline(&self.leaf);
-            for (leaf, (mesh, _, wet)) in frame.leaves.iter().zip(&leaves) {
+            for (leaf, (mesh, _, wet)) in frame.leaves.iter().zip(leaves) {
                 let dry = self.dry.get(leaf.template).and_then(Option::as_ref);
                 if let (Some(b), Some(g)) = (mesh, wet.as_ref().or(dry)) {
                     pass.set_bind_group(1, g, &[]);
@@ -685,6 +695,41 @@ impl GpuPreview {
             }
         }
         self.queue.submit([enc.finish()]);
+    }
+
+    /// The buffers and wet textures of `layers` of `frame`.
+    fn upload(&self, frame: &GpuFrame, layers: Layers) -> Uploaded {
+        let no_leaves: &[frame::LeafFrame] = &[];
+        let shown = if layers.leaves {
+            &frame.leaves[..]
+        } else {
+            no_leaves
+        };
+        let leaves = shown
+            .iter()
+            .map(|leaf| {
+                let wet = leaf.wet.as_ref().filter(|_| layers.wet).map(|img| {
+                    Self::group_of(
+                        &self.device,
+                        &self.queue,
+                        &self.texture_layout,
+                        &self.sampler,
+                        img,
+                    )
+                });
+                (self.buffer(&leaf.mesh), self.buffer(&leaf.shadow), wet)
+            })
+            .collect();
+        let shown = |on: bool, mesh| if on { self.buffer(mesh) } else { None };
+        Uploaded {
+            serial: frame.serial,
+            layers,
+            leaves,
+            solid: shown(layers.bark, &frame.solid),
+            bark_shadow: shown(layers.bark, &frame.bark_shadow),
+            water: shown(layers.water, &frame.water),
+            streaks: shown(layers.streaks, &frame.streaks),
+        }
     }
 
     /// The last frame drawn, read back from the GPU as an RGB image.
