@@ -174,6 +174,8 @@ struct Running {
     sim: Option<JoinHandle<()>>,
     stats: Stats,
     egui: Option<panel::Egui>,
+    /// H hides the controls (on a software adapter they cost frames).
+    show_panel: bool,
     panel: panel::Panel,
     script: Vec<Line>,
     next_line: usize,
@@ -285,6 +287,7 @@ impl Running {
             shared,
             controls,
             sim: Some(sim),
+            show_panel: true,
             panel: panel::Panel::new(&stats),
             stats,
             egui,
@@ -314,8 +317,8 @@ impl Running {
 
     fn event(&mut self, event_loop: &ActiveEventLoop, event: WindowEvent) -> anyhow::Result<()> {
         let consumed = match &mut self.egui {
-            Some(e) => e.on_event(&self.window, &event),
-            None => false,
+            Some(e) if self.show_panel => e.on_event(&self.window, &event),
+            _ => false,
         };
         match event {
             WindowEvent::CloseRequested => event_loop.exit(),
@@ -354,6 +357,7 @@ impl Running {
             Key::Character("r" | "R") => self.camera.reset(),
             Key::Character("f" | "F") => self.frame_selection(),
             Key::Character("p" | "P") => self.panel.screenshot = true,
+            Key::Character("h" | "H") => self.show_panel = !self.show_panel,
             Key::Character(".") => self.send(Control::Step(1)),
             Key::Named(NamedKey::Space) => self.send(if self.stats.paused {
                 Control::Play
@@ -463,7 +467,7 @@ impl Running {
             .create_command_encoder(&wgpu::CommandEncoderDescriptor::default());
         self.gpu.blit(&mut encoder, &view, self.view_format);
         let mut extra = Vec::new();
-        if let Some(egui) = &mut self.egui {
+        if let Some(egui) = self.egui.as_mut().filter(|_| self.show_panel) {
             let mut actions = Vec::new();
             let hud = panel::Hud {
                 stats: &self.stats,

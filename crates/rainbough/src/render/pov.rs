@@ -379,22 +379,38 @@ pub fn leaf_texture(world: &World, k: usize) -> RgbaImage {
     let tex = &template.textures;
     let n = tex.resolution();
     let maps = world.leaves.maps(id);
-    let mut img = RgbaImage::new(n as u32, n as u32);
-    for j in 0..n {
-        for i in 0..n {
-            let g = if maps.height(i, j) > 0.0 {
-                1.0
-            } else {
-                f64::from(maps.wetness(i, j))
-            };
-            let (d, w) = (
-                tex.dry.get_pixel(i as u32, j as u32),
-                tex.wet.get_pixel(i as u32, j as u32),
-            );
-            let mix = |c: usize| ((1.0 - g) * f64::from(d[c]) + g * f64::from(w[c])).round() as u8;
-            img.put_pixel(i as u32, j as u32, Rgba([mix(0), mix(1), mix(2), d[3]]));
+    let texel = |g: f64, i: usize, j: usize| {
+        let (d, w) = (
+            tex.dry.get_pixel(i as u32, j as u32),
+            tex.wet.get_pixel(i as u32, j as u32),
+        );
+        let mix = |c: usize| ((1.0 - g) * f64::from(d[c]) + g * f64::from(w[c])).round() as u8;
+        Rgba([mix(0), mix(1), mix(2), d[3]])
+    };
+    let g = |height: f32, wetness: f32| {
+        if height > 0.0 {
+            1.0
+        } else {
+            f64::from(wetness)
         }
+    };
+    if tex.dry.dimensions() != (n as u32, n as u32) {
+        let mut img = RgbaImage::new(n as u32, n as u32);
+        for j in 0..n {
+            for i in 0..n {
+                let t = texel(g(maps.height(i, j), maps.wetness(i, j)), i, j);
+                img.put_pixel(i as u32, j as u32, t);
+            }
+        }
+        return img;
     }
+    // Outside the maps' tiles the leaf is dry, and a dry texel mixes to
+    // the dry texture's exactly (1 d + 0 w = d): only the tiles are
+    // worked out.
+    let mut img = tex.dry.clone();
+    maps.for_each_cell(|i, j, height, wetness| {
+        img.put_pixel(i as u32, j as u32, texel(g(height, wetness), i, j));
+    });
     img
 }
 
@@ -409,4 +425,46 @@ fn write_png(path: &Path, img: &RgbaImage) -> Result<(), ExportError> {
         reason: std::io::Error::other(e),
     })?;
     write_atomic(path, &bytes)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::builtin::builtin;
+
+    #[test]
+    fn a_wet_leaf_texture_is_the_blend_of_every_cell() {
+        // The texture worked out on the maps' tiles only is the one worked
+        // out cell by cell, to the bit.
+        let scene = builtin("default").unwrap();
+        let mut world = World::build(&scene, "default").unwrap();
+        for _ in 0..20 {
+            world.step_frame().unwrap();
+        }
+        let mut wet = 0;
+        for k in 0..world.leaves.len() {
+            let id = LeafId::new(k);
+            let tex = &world.templates[world.leaves[id].template].textures;
+            let maps = world.leaves.maps(id);
+            wet += usize::from(maps.tile_count() > 0);
+            let n = tex.resolution() as u32;
+            let every = RgbaImage::from_fn(n, n, |i, j| {
+                let (i, j) = (i as usize, j as usize);
+                let g = if maps.height(i, j) > 0.0 {
+                    1.0
+                } else {
+                    f64::from(maps.wetness(i, j))
+                };
+                let (d, w) = (
+                    tex.dry.get_pixel(i as u32, j as u32),
+                    tex.wet.get_pixel(i as u32, j as u32),
+                );
+                let mix =
+                    |c: usize| ((1.0 - g) * f64::from(d[c]) + g * f64::from(w[c])).round() as u8;
+                Rgba([mix(0), mix(1), mix(2), d[3]])
+            });
+            assert!(leaf_texture(&world, k) == every, "leaf {k}");
+        }
+        assert!(wet > 0, "no leaf got wet");
+    }
 }

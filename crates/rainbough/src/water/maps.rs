@@ -138,6 +138,22 @@ impl LeafMaps {
             .map_or(0.0, |t| t.wetness[c] * self.scale)
     }
 
+    /// Calls `f(i, j, height, wetness)` for every cell of the allocated
+    /// tiles, as [`LeafMaps::height`] and [`LeafMaps::wetness`] give them;
+    /// every other cell is dry and flat (height and wetness 0).
+    pub fn for_each_cell(&self, mut f: impl FnMut(usize, usize, f32, f32)) {
+        let per_row = self.tiles_per_row();
+        for (&k, tile) in &self.tiles {
+            let (i0, j0) = ((k as usize % per_row) * TILE, (k as usize / per_row) * TILE);
+            for c in 0..CELLS {
+                let (i, j) = (i0 + c % TILE, j0 + c / TILE);
+                if i < self.n && j < self.n {
+                    f(i, j, tile.height[c], tile.wetness[c] * self.scale);
+                }
+            }
+        }
+    }
+
     /// Tiles allocated.
     #[must_use]
     pub fn tile_count(&self) -> usize {
