@@ -55,6 +55,9 @@ impl Egui {
             fonts.families.insert(family, vec!["dejavu".into()]);
         }
         ctx.set_fonts(fonts);
+        // A software adapter shades every pixel on the CPU: no soft shadow
+        // around the panel, and no dithering of its gradients.
+        ctx.all_styles_mut(|style| style.visuals.window_shadow = egui::Shadow::NONE);
         let state = egui_winit::State::new(
             ctx.clone(),
             egui::ViewportId::ROOT,
