@@ -1,13 +1,14 @@
 //! `rainbough view` end to end, driven by scripts: screenshots at the
 //! window's size that change when the camera turns and when the rain and
 //! wind change, a poked leaf that rings down, the paused picture held to
-//! the GPU preview's, and refusals (a bad script line, no display).
+//! the GPU preview's (straight away and after a restart), and refusals (a
+//! bad script line, no display).
 //!
 //! The window needs an X display and a Vulkan adapter. The tests use
-//! `DISPLAY` if it is set, else start an Xvfb of their own for each window
-//! (Debian package xvfb); lavapipe (mesa-vulkan-drivers) will do for Vulkan. Without them
-//! the tests say so and pass, unless `RAINBOUGH_REQUIRE_TOOLS` is set, as
-//! in CI.
+//! `DISPLAY` if it is set, else start an Xvfb of their own for each
+//! window (Debian package xvfb); lavapipe (mesa-vulkan-drivers) will do
+//! for Vulkan. Without them the tests say so and pass, unless
+//! `RAINBOUGH_REQUIRE_TOOLS` is set, as in CI.
 
 mod common;
 
@@ -243,7 +244,15 @@ mod window {
     #[test]
     fn the_paused_picture_is_the_gpu_previews_picture_of_the_same_frame() {
         let dir = temp_dir("view-paused");
-        std::fs::write(dir.join("s.txt"), "step 15\nscreenshot v.png\nquit\n").unwrap();
+        // The first picture straight from the start; the second after a
+        // downpour in a wind and a restart, which must bring back the
+        // scene's world to the bit.
+        std::fs::write(
+            dir.join("s.txt"),
+            "step 15\nscreenshot v.png\nrain 300\nwind 5 0 0\nstep 10\nrestart\n\
+             step 15\nscreenshot w.png\nquit\n",
+        )
+        .unwrap();
         let args = [
             "--script",
             "s.txt",
@@ -276,17 +285,19 @@ mod window {
             &dir,
         );
         assert!(run.status.success(), "{}", stderr(&run));
-        let v = load(&dir.join("v.png"));
         let g = load(&dir.join("run/frames/frame_00015.png"));
-        let (mean, far) = difference(&v, &g, 8);
-        eprintln!(
-            "viewer vs GPU preview at frame 15: mean difference {mean:.4} of 255, {:.4} % of pixels off by more than 8",
-            far * 100.0
-        );
-        // The same renderer draws both from the same state: they agree to
-        // the last bit but for the GPU's freedom in rounding, a level or
-        // so on a few pixels.
-        assert!(mean < 0.05, "mean difference {mean}");
-        assert!(far < 1e-3, "{} % of pixels differ", far * 100.0);
+        for name in ["v.png", "w.png"] {
+            let v = load(&dir.join(name));
+            let (mean, far) = difference(&v, &g, 8);
+            eprintln!(
+                "{name} vs the GPU preview at frame 15: mean difference {mean:.4} of 255, {:.4} % of pixels off by more than 8",
+                far * 100.0
+            );
+            // The same renderer draws both from the same state: they agree
+            // to the last bit but for the GPU's freedom in rounding, a
+            // level or so on a few pixels.
+            assert!(mean < 0.05, "{name}: mean difference {mean}");
+            assert!(far < 1e-3, "{name}: {} % of pixels differ", far * 100.0);
+        }
     }
 }

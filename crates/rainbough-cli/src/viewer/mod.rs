@@ -135,8 +135,11 @@ enum Wait {
     Time(f64),
     /// A frame number.
     Frame(u64),
-    /// A picture of this frame or a later one, to save here.
-    Shot(PathBuf, u64),
+    /// A restart after this many.
+    Restart(u64),
+    /// A picture of this frame (restart, frame number) or a later one, to
+    /// save here.
+    Shot(PathBuf, (u64, u64)),
 }
 
 /// The mouse as the camera and the picking see it.
@@ -167,6 +170,8 @@ struct Running {
     queue: wgpu::Queue,
     gpu: GpuPreview,
     frame: GpuFrame,
+    /// The restart `frame` belongs to.
+    generation: u64,
     camera: Orbit,
     layers: Layers,
     shared: Arc<Mutex<Shared>>,
@@ -282,6 +287,7 @@ impl Running {
             queue,
             gpu,
             frame,
+            generation: 0,
             camera,
             layers: Layers::default(),
             shared,
@@ -439,7 +445,8 @@ impl Running {
     fn redraw(&mut self, event_loop: &ActiveEventLoop) -> anyhow::Result<()> {
         {
             let mut shared = self.shared.lock().expect("no poison");
-            if let Some(f) = shared.frame.take() {
+            if let Some((g, f)) = shared.frame.take() {
+                self.generation = g;
                 self.frame = f;
             }
             shared.want_frame = true;
@@ -544,6 +551,7 @@ impl Running {
             match &self.wait {
                 Some(Wait::Time(t)) if self.stats.time < *t => return,
                 Some(Wait::Frame(f)) if self.stats.frame < *f => return,
+                Some(Wait::Restart(g)) if self.stats.generation <= *g => return,
                 Some(Wait::Shot(..)) => return,
                 _ => self.wait = None,
             }
@@ -570,8 +578,13 @@ impl Running {
                     self.send(Control::Step(n));
                     self.wait = Some(Wait::Frame(self.stats.frame + n));
                 }
+                Command::Restart => {
+                    self.send(Control::Restart(self.stats.seed));
+                    self.wait = Some(Wait::Restart(self.stats.generation));
+                }
                 Command::Screenshot(path) => {
-                    self.wait = Some(Wait::Shot(path, self.stats.frame));
+                    let key = (self.stats.generation, self.stats.frame);
+                    self.wait = Some(Wait::Shot(path, key));
                 }
                 Command::Quit => {
                     event_loop.exit();
@@ -584,8 +597,8 @@ impl Running {
     /// Saves the pictures asked for: the script's screenshot, P's, the
     /// recording's frame.
     fn capture(&mut self, event_loop: &ActiveEventLoop) -> anyhow::Result<()> {
-        if let Some(Wait::Shot(path, frame)) = &self.wait
-            && self.frame.frame >= *frame
+        if let Some(Wait::Shot(path, key)) = &self.wait
+            && (self.generation, self.frame.frame) >= *key
         {
             let path = path.clone();
             self.save(&path)?;

@@ -294,6 +294,11 @@ impl Panel {
             "picture taken from the world in {:.1} ms",
             s.picture_s * 1e3
         ));
+        egui::CollapsingHeader::new("model (read-only)").show(ui, |ui| {
+            for line in s.model.lines() {
+                ui.monospace(line);
+            }
+        });
         ui.small(hud.adapter);
         if let Some(n) = hud.script_line {
             ui.small(format!("script line {n}"));

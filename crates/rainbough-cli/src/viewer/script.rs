@@ -31,6 +31,9 @@ pub enum Command {
     /// `step FRAMES`: while paused, advance this many frames and wait for
     /// them.
     Step(u64),
+    /// `restart`: a fresh world from the scene and the seed, and wait for
+    /// it.
+    Restart,
     /// `screenshot PATH`: a PNG of the window's picture of the scene.
     Screenshot(PathBuf),
     /// `quit`.
@@ -46,7 +49,7 @@ pub struct Line {
 
 /// The commands a script may use, for messages.
 const COMMANDS: &str =
-    "wait, orbit, zoom, rain, wind, poke, select, pause, play, step, screenshot, quit";
+    "wait, orbit, zoom, rain, wind, poke, select, pause, play, step, restart, screenshot, quit";
 
 /// Most rain a script may ask for, mm/h (the scene's own limit).
 const MAX_RAIN_MM_H: f64 = 1000.0;
@@ -181,6 +184,10 @@ fn command(line: &str, leaves: usize) -> Result<Command, String> {
                 .parse()
                 .map_err(|_| format!("`{line}`: `{}` is not a number of frames", args[0]))?;
             Command::Step(n)
+        }
+        "restart" => {
+            count(0, "restart")?;
+            Command::Restart
         }
         "screenshot" => {
             if args.is_empty() {

@@ -11,6 +11,7 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use glam::DVec3;
+use rainbough::names::Named as _;
 use rainbough::rain::DropSizes;
 use rainbough::render::gpu::GpuFrame;
 use rainbough::scene::Scene;
@@ -95,6 +96,8 @@ pub struct Stats {
     pub gust: f64,
     pub sizes: DropSizes,
     pub seed: u64,
+    /// The model choices after the preset, for reading.
+    pub model: String,
     pub leaves: usize,
     pub selected: Option<usize>,
     pub selected_water: LeafWaterStats,
@@ -108,8 +111,9 @@ pub struct Stats {
 #[derive(Default)]
 pub struct Shared {
     pub stats: Stats,
-    /// The newest frame not yet taken by the window.
-    pub frame: Option<GpuFrame>,
+    /// The newest frame not yet taken by the window, and the restart it
+    /// belongs to.
+    pub frame: Option<(u64, GpuFrame)>,
     /// The window has drawn the last frame and wants the next.
     pub want_frame: bool,
     /// Every frame's tip displacement of the selected leaf: time (s),
@@ -124,6 +128,8 @@ pub struct Sim {
     scene: Scene,
     origin: String,
     world: World,
+    /// The world's model choices ([`model_choices`]).
+    model: String,
     rest_tips: Vec<DVec3>,
     shared: Arc<Mutex<Shared>>,
     controls: Receiver<Control>,
@@ -161,6 +167,7 @@ impl Sim {
         Self {
             scene,
             origin,
+            model: model_choices(&world),
             world,
             rest_tips,
             shared,
@@ -318,6 +325,7 @@ impl Sim {
         scene.simulation.seed = seed;
         let world = World::build(&scene, &self.origin).map_err(|e| e.to_string())?;
         self.world = world;
+        self.model = model_choices(&self.world);
         self.seed = seed;
         self.rest_tips = self.world.leaf_apices();
         self.generation += 1;
@@ -372,7 +380,7 @@ impl Sim {
         let error = shared.stats.error.take();
         shared.stats = Stats { error, ..stats };
         if let Some(f) = frame {
-            shared.frame = Some(f);
+            shared.frame = Some((self.generation, f));
             shared.want_frame = false;
         }
     }
@@ -435,6 +443,7 @@ impl Sim {
             gust: rain.params.gust,
             sizes: rain.params.sizes.clone(),
             seed: self.seed,
+            model: self.model.clone(),
             leaves: w.leaves.len(),
             selected: self.selected,
             selected_water,
@@ -442,4 +451,20 @@ impl Sim {
             error: None,
         }
     }
+}
+
+/// The world's model choices, one line each.
+fn model_choices(w: &World) -> String {
+    let m = &w.model;
+    format!(
+        "preset {}\nintegrator {}\ndamping {}\nimpact {:?}\npressure {:?}\nretention {:?}\ndrag {:?}\nrain schedule {:?}",
+        m.preset.name(),
+        m.integrator.name(),
+        m.damping.name(),
+        m.impact,
+        m.pressure,
+        m.retention,
+        m.drag,
+        m.rain_schedule
+    )
 }
