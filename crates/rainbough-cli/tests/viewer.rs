@@ -12,7 +12,7 @@
 
 mod common;
 
-use common::{missing, refused, stderr, temp_dir};
+use common::{refused, temp_dir};
 
 #[cfg(not(feature = "viewer"))]
 #[test]
@@ -45,6 +45,7 @@ mod window {
 
     use image::RgbImage;
 
+    use super::common::{missing, stderr};
     use super::*;
 
     /// An Xvfb of the test's own, ended when dropped.
