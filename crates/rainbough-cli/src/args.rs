@@ -194,8 +194,8 @@ pub struct ViewArgs {
     pub scene: SceneArgs,
     /// Commands to run with the window open, one a line: wait SECONDS,
     /// orbit YAW_DEG PITCH_DEG, zoom FACTOR, rain MM_PER_H, wind X Y Z,
-    /// poke LEAF IX IY IZ, select LEAF, pause, play, step FRAMES, restart,
-    /// screenshot PATH, quit.
+    /// poke LEAF IX IY IZ, select LEAF, pause, play, step FRAMES, record,
+    /// restart, screenshot PATH, quit.
     #[arg(long)]
     pub script: Option<PathBuf>,
     /// Window width in pixels.

@@ -1,8 +1,9 @@
 //! `rainbough view` end to end, driven by scripts: screenshots at the
 //! window's size that change when the camera turns and when the rain and
 //! wind change, a poked leaf that rings down, the paused picture held to
-//! the GPU preview's (straight away and after a restart), and refusals (a
-//! bad script line, no display).
+//! the GPU preview's (straight away and after a restart), a recording
+//! made into frames and rain.mp4, and refusals (a bad script line, no
+//! display).
 //!
 //! The window needs an X display and a Vulkan adapter. The tests use
 //! `DISPLAY` if it is set, else start an Xvfb of their own for each
@@ -187,6 +188,33 @@ mod window {
             weather > 1.0,
             "rain and wind did not change the picture: {weather}"
         );
+    }
+
+    #[test]
+    fn a_recording_makes_frames_and_a_video() {
+        if !common::have("ffmpeg") {
+            return;
+        }
+        let dir = temp_dir("view-record");
+        std::fs::write(dir.join("s.txt"), "record\nwait 0.5\nrecord\nquit\n").unwrap();
+        let args = [
+            "--script",
+            "s.txt",
+            "--no-panel",
+            "--out",
+            "rec",
+            "--width",
+            "160",
+            "--height",
+            "120",
+        ];
+        let Some(_) = view(&args, &dir) else {
+            return;
+        };
+        let first = load(&dir.join("rec/frames/frame_00000.png"));
+        assert_eq!(first.dimensions(), (160, 120));
+        let mp4 = std::fs::metadata(dir.join("rec/rain.mp4")).unwrap();
+        assert!(mp4.len() > 0);
     }
 
     #[test]

@@ -578,6 +578,7 @@ impl Running {
                     self.send(Control::Step(n));
                     self.wait = Some(Wait::Frame(self.stats.frame + n));
                 }
+                Command::Record => self.act(panel::Action::Record),
                 Command::Restart => {
                     self.send(Control::Restart(self.stats.seed));
                     self.wait = Some(Wait::Restart(self.stats.generation));

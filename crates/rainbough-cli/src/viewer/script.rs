@@ -31,6 +31,9 @@ pub enum Command {
     /// `step FRAMES`: while paused, advance this many frames and wait for
     /// them.
     Step(u64),
+    /// `record`: start recording the frames drawn into the output folder,
+    /// or stop and make rain.mp4 from them.
+    Record,
     /// `restart`: a fresh world from the scene and the seed, and wait for
     /// it.
     Restart,
@@ -48,8 +51,7 @@ pub struct Line {
 }
 
 /// The commands a script may use, for messages.
-const COMMANDS: &str =
-    "wait, orbit, zoom, rain, wind, poke, select, pause, play, step, restart, screenshot, quit";
+const COMMANDS: &str = "wait, orbit, zoom, rain, wind, poke, select, pause, play, step, record, restart, screenshot, quit";
 
 /// Most rain a script may ask for, mm/h (the scene's own limit).
 const MAX_RAIN_MM_H: f64 = 1000.0;
@@ -184,6 +186,10 @@ fn command(line: &str, leaves: usize) -> Result<Command, String> {
                 .parse()
                 .map_err(|_| format!("`{line}`: `{}` is not a number of frames", args[0]))?;
             Command::Step(n)
+        }
+        "record" => {
+            count(0, "record")?;
+            Command::Record
         }
         "restart" => {
             count(0, "restart")?;
