@@ -44,29 +44,39 @@ pub enum Control {
     Poke(usize, DVec3),
     /// The leaf whose tip displacement is recorded.
     Select(Option<usize>),
+    /// Stop the clock (the steering still applies).
     Pause,
+    /// Run the clock again.
     Play,
     /// Advance this many frames (paused or not).
     Step(u64),
+    /// Simulated seconds per wall second, within [`MIN_TIME_SCALE`] and
+    /// [`MAX_TIME_SCALE`].
     TimeScale(f64),
     /// A fresh world from the scene with this seed.
     Restart(u64),
+    /// End the thread.
     Quit,
 }
 
 /// The water on the selected leaf.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct LeafWaterStats {
+    /// Drops on the leaf and hanging from it.
     pub drops: usize,
+    /// Mass of the hanging drops, kg.
     pub hanging_mass: f64,
+    /// Cells a drop has wetted.
     pub wet_cells: usize,
 }
 
 /// What the HUD shows, as of the last frame simulated.
 #[derive(Clone, Debug, Default)]
 pub struct Stats {
+    /// Simulated time, s, and the frame.
     pub time: f64,
     pub frame: u64,
+    /// Length of a frame, s (0 before the first report).
     pub frame_dt: f64,
     /// Restarts so far (a frame number belongs to one world).
     pub generation: u64,
@@ -91,6 +101,8 @@ pub struct Stats {
     pub drops_on_leaves: usize,
     pub ledger: WaterLedger,
     pub events: WaterEvents,
+    /// The rain in force: the schedule's rate now (mm/h), the mean wind
+    /// and gusts (m/s), the drop sizes; and the world's seed.
     pub rain_mm_h: f64,
     pub wind: DVec3,
     pub gust: f64,
@@ -98,18 +110,21 @@ pub struct Stats {
     pub seed: u64,
     /// The model choices after the preset, for reading.
     pub model: String,
+    /// Leaves of the scene, the selected one and its water.
     pub leaves: usize,
     pub selected: Option<usize>,
     pub selected_water: LeafWaterStats,
     /// Selected leaf's tip displacement over the last [`PLOT_SECONDS`]:
     /// time (s), displacement (m).
     pub tip: VecDeque<[f64; 2]>,
+    /// Why the last control was refused, or why the simulation stopped.
     pub error: Option<String>,
 }
 
 /// What the two threads share.
 #[derive(Default)]
 pub struct Shared {
+    /// As of the last frame simulated.
     pub stats: Stats,
     /// The newest frame not yet taken by the window, and the restart it
     /// belongs to.
