@@ -453,6 +453,7 @@ impl Running {
             self.stats = shared.stats.clone();
         }
         self.run_script(event_loop);
+        self.layers.selected = self.stats.selected;
         let camera = self.camera.view();
         self.gpu.draw(&self.frame, &camera, self.layers);
         self.capture(event_loop)?;

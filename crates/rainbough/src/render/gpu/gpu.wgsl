@@ -109,6 +109,18 @@ fn fs_streak(v: VOut) -> @location(0) vec4<f32> {
     return vec4<f32>(vec3<f32>(a * 0.92), a);
 }
 
+// A selected leaf (the viewer's), drawn again over itself: a premultiplied
+// warm glow, 0.45 over the leaf, inside its outline, seen through what
+// is in front of it.
+@fragment
+fn fs_highlight(v: VOut) -> @location(0) vec4<f32> {
+    let s = shade(v.world);
+    if (textureSample(tex, samp, v.uv).a < 0.5) {
+        discard;
+    }
+    return vec4<f32>(0.45 * vec3<f32>(1.0, 0.8, 0.25) * (0.5 + 0.5 * s.lit), 0.45);
+}
+
 // The shadow mask: the solid triangles pressed onto the ground.
 @fragment
 fn fs_shadow(v: VOut) -> @location(0) vec4<f32> {

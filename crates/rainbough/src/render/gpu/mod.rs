@@ -160,6 +160,8 @@ pub struct Layers {
     pub water: bool,
     /// The rain streaks.
     pub streaks: bool,
+    /// A leaf drawn with a glow over it (the viewer's selection).
+    pub selected: Option<usize>,
 }
 
 impl Default for Layers {
@@ -170,6 +172,7 @@ impl Default for Layers {
             wet: true,
             water: true,
             streaks: true,
+            selected: None,
         }
     }
 }
@@ -189,6 +192,7 @@ pub struct GpuPreview {
     leaf: wgpu::RenderPipeline,
     water: wgpu::RenderPipeline,
     streak: wgpu::RenderPipeline,
+    highlight: wgpu::RenderPipeline,
     shadow: wgpu::RenderPipeline,
     background: wgpu::RenderPipeline,
     /// Each leaf kind's dry texture, uploaded once.
@@ -408,6 +412,16 @@ impl GpuPreview {
             Some((false, Less)),
             true,
         );
+        let highlight = pipeline(
+            "fs_highlight",
+            TriangleList,
+            COLOUR,
+            Some(premultiplied),
+            // Seen through whatever is in front of it, so a selection is
+            // never lost behind a branch.
+            Some((false, Always)),
+            true,
+        );
         let shadow = pipeline("fs_shadow", TriangleList, MASK, None, None, true);
         let background = pipeline(
             "fs_background",
@@ -434,6 +448,7 @@ impl GpuPreview {
             leaf,
             water,
             streak,
+            highlight,
             shadow,
             background,
             dry: Vec::new(),
@@ -683,6 +698,16 @@ impl GpuPreview {
                 }
             }
             pass.set_bind_group(1, &self.white, &[]);
+            if let Some(k) = layers.selected
+                && let (Some((Some(b), _, _)), Some(leaf)) = (leaves.get(k), frame.leaves.get(k))
+                && let Some(dry) = self.dry.get(leaf.template).and_then(Option::as_ref)
+            {
+                pass.set_pipeline(&self.highlight);
+                pass.set_bind_group(1, dry, &[]);
+                pass.set_vertex_buffer(0, b.slice(..));
+                pass.draw(0..leaf.mesh.count, 0..1);
+                pass.set_bind_group(1, &self.white, &[]);
+            }
             if let Some(b) = &water_buf {
                 pass.set_pipeline(&self.water);
                 pass.set_vertex_buffer(0, b.slice(..));
