@@ -3,7 +3,7 @@
 //! wind change, a poked leaf that rings down, the paused picture held to
 //! the GPU preview's (straight away and after a restart), a recording
 //! made into frames and rain.mp4, and refusals (a bad script line, no
-//! display).
+//! display, no Vulkan driver).
 //!
 //! The window needs an X display and a Vulkan adapter. The tests use
 //! `DISPLAY` if it is set, else start an Xvfb of their own for each
@@ -125,6 +125,23 @@ mod window {
             .output()
             .expect("the binary runs");
         refused(&o, &["DISPLAY is not set", "Xvfb"]);
+    }
+
+    #[test]
+    fn without_a_vulkan_driver_the_viewer_says_so() {
+        let Some((display, _server)) = display() else {
+            missing("an X display (DISPLAY, or Xvfb: apt-get install xvfb)");
+            return;
+        };
+        // The Vulkan loader finds no driver where these point.
+        let o = Command::new(env!("CARGO_BIN_EXE_rainbough"))
+            .args(["view", "--builtin", "single-leaf"])
+            .env("DISPLAY", display)
+            .env("VK_ICD_FILENAMES", "/nonexistent/icd.json")
+            .env("VK_DRIVER_FILES", "/nonexistent/icd.json")
+            .output()
+            .expect("the binary runs");
+        refused(&o, &["no Vulkan adapter", "mesa-vulkan-drivers"]);
     }
 
     fn load(path: &Path) -> RgbImage {
