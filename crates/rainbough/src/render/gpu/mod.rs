@@ -201,6 +201,8 @@ pub struct GpuPreview {
     blit: Option<blit::Blit>,
     /// The last frame's uploads, drawn again while the frame is the same.
     uploaded: Option<Uploaded>,
+    /// Each leaf's wet texture, rewritten each frame it is wet.
+    wet: Vec<Option<(wgpu::Texture, wgpu::BindGroup)>>,
 }
 
 /// What a frame put on the GPU: kept while the same frame is drawn again
@@ -454,6 +456,7 @@ impl GpuPreview {
             dry: Vec::new(),
             blit: None,
             uploaded: None,
+            wet: Vec::new(),
         }
     }
 
@@ -723,7 +726,7 @@ impl GpuPreview {
     }
 
     /// The buffers and wet textures of `layers` of `frame`.
-    fn upload(&self, frame: &GpuFrame, layers: Layers) -> Uploaded {
+    fn upload(&mut self, frame: &GpuFrame, layers: Layers) -> Uploaded {
         let no_leaves: &[frame::LeafFrame] = &[];
         let shown = if layers.leaves {
             &frame.leaves[..]
@@ -732,16 +735,13 @@ impl GpuPreview {
         };
         let leaves = shown
             .iter()
-            .map(|leaf| {
-                let wet = leaf.wet.as_ref().filter(|_| layers.wet).map(|img| {
-                    Self::group_of(
-                        &self.device,
-                        &self.queue,
-                        &self.texture_layout,
-                        &self.sampler,
-                        img,
-                    )
-                });
+            .enumerate()
+            .map(|(k, leaf)| {
+                let wet = leaf
+                    .wet
+                    .as_ref()
+                    .filter(|_| layers.wet)
+                    .map(|img| self.wet_texture(k, img));
                 (self.buffer(&leaf.mesh), self.buffer(&leaf.shadow), wet)
             })
             .collect();
@@ -755,6 +755,66 @@ impl GpuPreview {
             water: shown(layers.water, &frame.water),
             streaks: shown(layers.streaks, &frame.streaks),
         }
+    }
+
+    /// Leaf `k`'s wet texture holding `img`: written into the leaf's own
+    /// texture, made the first time (and again at a new size), so a frame
+    /// makes no new textures.
+    fn wet_texture(&mut self, k: usize, img: &RgbaImage) -> wgpu::BindGroup {
+        if self.wet.len() <= k {
+            self.wet.resize_with(k + 1, || None);
+        }
+        let size = wgpu::Extent3d {
+            width: img.width(),
+            height: img.height(),
+            depth_or_array_layers: 1,
+        };
+        if self.wet[k].as_ref().is_none_or(|(t, _)| t.size() != size) {
+            let texture = self.device.create_texture(&wgpu::TextureDescriptor {
+                label: Some("wet leaf"),
+                size,
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format: COLOUR,
+                usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+                view_formats: &[],
+            });
+            let group = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: None,
+                layout: &self.texture_layout,
+                entries: &[
+                    wgpu::BindGroupEntry {
+                        binding: 0,
+                        resource: wgpu::BindingResource::TextureView(
+                            &texture.create_view(&wgpu::TextureViewDescriptor::default()),
+                        ),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 1,
+                        resource: wgpu::BindingResource::Sampler(&self.sampler),
+                    },
+                ],
+            });
+            self.wet[k] = Some((texture, group));
+        }
+        let (texture, group) = self.wet[k].as_ref().expect("made above");
+        self.queue.write_texture(
+            wgpu::TexelCopyTextureInfo {
+                texture,
+                mip_level: 0,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            img.as_raw(),
+            wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(4 * img.width()),
+                rows_per_image: Some(img.height()),
+            },
+            size,
+        );
+        group.clone()
     }
 
     /// The last frame drawn, read back from the GPU as an RGB image.
