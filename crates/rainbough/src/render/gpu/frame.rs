@@ -8,6 +8,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 
 use glam::DVec3;
 use image::RgbaImage;
+use rayon::prelude::*;
 
 use crate::render::pov::{leaf_texture, leaf_water_mesh};
 use crate::render::preview::lighting;
@@ -110,30 +111,36 @@ impl GpuFrame {
             let p = tri.map(|i| foliage[i as usize]);
             solid.triangle(p, no_uv, [0.2, 0.4, 0.12, 1.0]);
         }
-        let mut leaves = Vec::with_capacity(world.leaves.len());
-        let mut pos = Vec::new();
-        for (k, leaf) in world.leaves.iter().enumerate() {
-            let template = &world.templates[leaf.template];
-            leaf.world_mesh(&world.rods, template, &mut pos);
-            let (mut mesh, mut shadow) = (Mesh::default(), Mesh::default());
-            for tri in &template.mesh.triangles {
-                let uv = tri.map(|i| template.mesh.uvs[i as usize]);
-                let p = tri.map(|i| pos[i as usize]);
-                mesh.triangle(p, uv, [1.0; 4]);
-                shadow.triangle(p.map(press), uv, [1.0; 4]);
-            }
-            let wet = world
-                .leaves
-                .water(LeafId::new(k))
-                .is_wet()
-                .then(|| leaf_texture(world, k));
-            leaves.push(LeafFrame {
-                template: leaf.template,
-                mesh,
-                shadow,
-                wet,
-            });
-        }
+        // Leaf by leaf on the worker threads (each leaf's wet texture is
+        // most of a frame's work on a large tree), collected in leaf order.
+        let leaf_list: Vec<_> = world.leaves.iter().collect();
+        let leaves: Vec<LeafFrame> = leaf_list
+            .par_iter()
+            .enumerate()
+            .map(|(k, leaf)| {
+                let template = &world.templates[leaf.template];
+                let mut pos = Vec::new();
+                leaf.world_mesh(&world.rods, template, &mut pos);
+                let (mut mesh, mut shadow) = (Mesh::default(), Mesh::default());
+                for tri in &template.mesh.triangles {
+                    let uv = tri.map(|i| template.mesh.uvs[i as usize]);
+                    let p = tri.map(|i| pos[i as usize]);
+                    mesh.triangle(p, uv, [1.0; 4]);
+                    shadow.triangle(p.map(press), uv, [1.0; 4]);
+                }
+                let wet = world
+                    .leaves
+                    .water(LeafId::new(k))
+                    .is_wet()
+                    .then(|| leaf_texture(world, k));
+                LeafFrame {
+                    template: leaf.template,
+                    mesh,
+                    shadow,
+                    wet,
+                }
+            })
+            .collect();
         let mut water = Mesh::default();
         for k in 0..world.leaves.len() {
             if world.leaves.water(LeafId::new(k)).drops.is_empty() {
