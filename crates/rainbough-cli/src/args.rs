@@ -37,6 +37,9 @@ pub enum Command {
     /// Render the POV-Ray scenes of a run into frames/ (resuming where an
     /// earlier render stopped) and make rain.mp4 and rain.gif.
     Render(RenderArgs),
+    /// Continue a run stopped by Ctrl-C, kill -9 or a crash from its last
+    /// checkpoint; it ends with the same files as a run never stopped.
+    Resume(ResumeArgs),
     /// Write a commented starter scene.
     Init(InitArgs),
     /// List the built-in scenes.
@@ -197,6 +200,16 @@ pub struct RenderArgs {
     pub fps: f64,
     #[command(flatten)]
     pub pictures: PictureArgs,
+    /// No progress bar.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+#[derive(Args, Debug)]
+pub struct ResumeArgs {
+    /// The output folder of the stopped run (its run.json and
+    /// checkpoint.bin).
+    pub out: PathBuf,
     /// No progress bar.
     #[arg(long, short)]
     pub quiet: bool,

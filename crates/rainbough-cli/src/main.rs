@@ -6,7 +6,8 @@
 //! family), [`output`] stdout, JSON and progress bars.
 //!
 //! Exit codes: 0 success, 1 the simulation failed (for example it became
-//! unstable), 2 bad input (arguments, parameters, files).
+//! unstable), 2 bad input (arguments, parameters, files), 130 stopped by
+//! Ctrl-C or SIGTERM (what was simulated is written; `resume` goes on).
 
 #[macro_use]
 mod output;
@@ -24,7 +25,11 @@ fn main() -> ExitCode {
     match dispatch(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(error) => {
-            eprintln!("error: {error:#}");
+            if error.is::<commands::run::Interrupted>() {
+                eprintln!("{error}");
+            } else {
+                eprintln!("error: {error:#}");
+            }
             ExitCode::from(exit_code(&error))
         }
     }
@@ -36,6 +41,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Command::Validate(args) => commands::validate::validate(&args),
         Command::Init(args) => commands::init::init(&args),
         Command::Render(args) => commands::render::render(&args),
+        Command::Resume(args) => commands::run::resume(&args),
         Command::Scenes => commands::scenes::scenes(),
         Command::Bench(bench) => match bench {
             BenchCommand::Rod(args) => commands::bench::rod::rod(&args),
@@ -68,6 +74,9 @@ fn bad_input(message: impl Into<String>) -> anyhow::Error {
 /// 2 if anything in the chain is bad input (the command line's own, or
 /// what the library classes so), else 1.
 fn exit_code(error: &anyhow::Error) -> u8 {
+    if error.is::<commands::run::Interrupted>() {
+        return commands::run::INTERRUPTED_EXIT;
+    }
     if error.chain().any(|e| e.is::<BadInput>()) {
         return ErrorClass::BadInput.exit_code();
     }

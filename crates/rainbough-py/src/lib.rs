@@ -51,6 +51,12 @@ pub(crate) fn run_error(e: RunError) -> PyErr {
         RunError::World(w) => world_error(w),
         RunError::Export(x) => PyOSError::new_err(x.to_string()),
         RunError::Draw { .. } => PyRuntimeError::new_err(e.to_string()),
+        RunError::Folder(f) => match f {
+            rainbough::run::folder::FolderError::Manifest { .. } => {
+                PyValueError::new_err(f.to_string())
+            }
+            rainbough::run::folder::FolderError::Io(_) => PyOSError::new_err(f.to_string()),
+        },
     }
 }
 

@@ -1,6 +1,6 @@
 //! `rainbough.run`: the command line's `run`, from Python. The same
-//! library calls in the same order as `rainbough run`: build, clear the
-//! old frames, the frame loop with its outputs (summary.json,
+//! library calls in the same order as `rainbough run`: build, claim the
+//! output folder (removing what its earlier run wrote), the frame loop with its outputs (summary.json,
 //! timings.json, frames, anim.glb, plots), PNG plots and the video through
 //! ffmpeg where it is installed, POV-Ray renders on request.
 
@@ -12,8 +12,9 @@ use pyo3::prelude::*;
 use rainbough::render::pov::Quality;
 use rainbough::render::preview::SoftwarePreview;
 use rainbough::render::tools;
-use rainbough::run::{RunOptions, clear_frames, run_with};
-use rainbough::scene::UsdFormat;
+use rainbough::run::folder::{OutputFolder, RunManifest, RunStatus};
+use rainbough::run::plot::PLOTS;
+use rainbough::run::{RunOptions, run_in};
 use rainbough::world::World as RWorld;
 
 use crate::convert::serde_to_py;
@@ -74,35 +75,50 @@ pub fn run<'py>(
             out.display()
         ))
     })?;
-    clear_frames(&out).map_err(|e| PyOSError::new_err(e.to_string()))?;
+    let manifest = RunManifest::new(&s.name, s.simulation.seed, world.frame_count(), Vec::new());
+    let (mut folder, _) =
+        OutputFolder::claim(&out, manifest).map_err(|e| PyOSError::new_err(e.to_string()))?;
     let size = (s.camera.width, s.camera.height);
     let options = RunOptions {
-        out_dir: out.clone(),
-        obj_every: s.output.obj_every,
         pov,
-        gltf: s.output.gltf,
-        gltf_wet_textures: s.output.gltf_wet_textures,
-        usd: s.output.usd != UsdFormat::Off,
         preview: preview.then_some(size),
+        ..RunOptions::of_scene(&s, out.clone())
     };
-    let (summary, _timings) = py
+    let summary = py
         .detach(|| {
             in_pool(pool.as_ref(), || {
-                run_with(&mut world, &options, &mut SoftwarePreview, |_, _| {})
+                run_in(
+                    &mut world,
+                    &mut folder,
+                    &options,
+                    &mut SoftwarePreview,
+                    None,
+                    |_, _| std::ops::ControlFlow::Continue(()),
+                )
             })
         })
-        .map_err(run_error)?;
+        .map_err(run_error)?
+        .summary;
     let tool = |e: tools::ToolError| PyRuntimeError::new_err(e.to_string());
+    let io = |e: rainbough::export::ExportError| PyOSError::new_err(e.to_string());
     let ffmpeg = tools::available("ffmpeg");
-    py.detach(|| -> PyResult<()> {
+    let after = py.detach(|| -> PyResult<()> {
         if ffmpeg {
-            for name in ["tip_displacement", "ledger", "drops_on_leaves"] {
+            for name in PLOTS {
+                folder
+                    .will_write(&format!("plots/{name}.png"))
+                    .map_err(io)?;
                 let svg = out.join("plots").join(format!("{name}.svg"));
                 tools::svg_to_png(&svg, &svg.with_extension("png")).map_err(tool)?;
             }
         }
         let mut first = Some(0);
         if pov {
+            for (n, _) in rainbough::render::pov_scenes(&out) {
+                folder
+                    .will_write(&format!("frames/frame_{n:05}.png"))
+                    .map_err(io)?;
+            }
             let jobs = std::thread::available_parallelism().map_or(1, usize::from);
             let report = rainbough::render::render_frames(
                 &out,
@@ -111,14 +127,25 @@ pub fn run<'py>(
                 size.1,
                 Quality::Draft,
                 |_, _| {},
+                &|| false,
             )
             .map_err(tool)?;
             first = report.first_frame;
         }
         if video && ffmpeg && (preview || pov) {
+            folder.will_write("rain.mp4").map_err(io)?;
+            folder.will_write("rain.gif").map_err(io)?;
             tools::video(&out, first.unwrap_or(0), s.simulation.frame_rate).map_err(tool)?;
         }
         Ok(())
-    })?;
+    });
+    let (status, error) = match &after {
+        Ok(()) => (RunStatus::Complete, None),
+        Err(e) => (RunStatus::Failed, Some(e.to_string())),
+    };
+    folder
+        .finish(status, error)
+        .map_err(|e| PyOSError::new_err(e.to_string()))?;
+    after?;
     serde_to_py(py, &summary)
 }

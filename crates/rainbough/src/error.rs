@@ -10,6 +10,7 @@ use std::fmt::Display;
 use crate::render::tools::ToolError;
 use crate::rod::RodError;
 use crate::run::RunError;
+use crate::run::folder::FolderError;
 use crate::scene::SceneError;
 use crate::world::WorldError;
 
@@ -123,7 +124,14 @@ pub fn is_bad_input(error: &(dyn Error + 'static)) -> bool {
     if let Some(e) = error.downcast_ref::<RunError>() {
         // `RunError::World` is transparent: its source skips the
         // `WorldError`, so it is looked at here.
-        return matches!(e, RunError::World(w) if w.is_bad_input());
+        return match e {
+            RunError::World(w) => w.is_bad_input(),
+            RunError::Folder(f) => matches!(f, FolderError::Manifest { .. }),
+            _ => false,
+        };
+    }
+    if let Some(e) = error.downcast_ref::<FolderError>() {
+        return matches!(e, FolderError::Manifest { .. });
     }
     if let Some(e) = error.downcast_ref::<ToolError>() {
         return matches!(e, ToolError::Missing { .. });

@@ -23,6 +23,7 @@ pub mod render;
 pub mod rod;
 pub mod run;
 pub mod scene;
+mod serde_array;
 pub mod skeleton;
 pub mod water;
 pub mod world;

@@ -390,6 +390,7 @@ fn the_ledger_balances_and_runs_repeat_bit_for_bit_on_any_thread_count() {
                 gltf_wet_textures: false,
                 usd: false,
                 preview: None,
+                checkpoint_every: 0.0,
             };
             let (summary, _) = rainbough::run::run(&mut world, &opts, |_, _| {}).unwrap();
             (

@@ -365,6 +365,7 @@ fn same_scene_and_seed_give_the_same_bytes() {
             gltf_wet_textures: false,
             usd: false,
             preview: None,
+            checkpoint_every: 0.0,
         };
         rainbough::run::run(&mut world, &opts, |_, _| {}).unwrap();
         (

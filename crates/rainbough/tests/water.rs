@@ -425,6 +425,7 @@ fn ten_seconds_of_default_rain_balance_and_show_every_behaviour() {
         gltf_wet_textures: false,
         usd: false,
         preview: None,
+        checkpoint_every: 0.0,
     };
     let (s, _) = rainbough::run::run(&mut world, &opts, |_, _| {}).unwrap();
     let e = s.events;

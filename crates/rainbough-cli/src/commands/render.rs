@@ -1,9 +1,11 @@
 //! `rainbough render`: POV-Ray scenes into frames, frames into video.
 
 use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use anyhow::Context as _;
 use rainbough::render::tools;
+use rainbough::run::folder::{OutputFolder, RunStatus, read_manifest};
 use rainbough::scene::CameraSection;
 
 use crate::args::{EngineArg, PictureArgs, RenderArgs, check_size};
@@ -27,7 +29,42 @@ pub fn render(args: &RenderArgs) -> anyhow::Result<()> {
     let EngineArg::Povray = args.engine;
     let camera = CameraSection::default();
     let size = args.pictures.size((camera.width, camera.height))?;
-    render_and_video(&args.out, &args.pictures, size, args.fps, args.quiet)
+    // A run's folder: refuse one whose simulation has not finished, and
+    // put what this command writes into its manifest.
+    let mut folder = match read_manifest(&args.out) {
+        Ok(Some(m)) => {
+            if matches!(m.status, RunStatus::Running | RunStatus::Interrupted) {
+                return Err(bad_input(format!(
+                    "the run in {} stopped at frame {} of {} (status {}): finish it with \
+                     `rainbough resume {}` first",
+                    args.out.display(),
+                    m.frames_done,
+                    m.frames_total,
+                    m.status.name(),
+                    args.out.display()
+                )));
+            }
+            Some(OutputFolder::adopt(&args.out).map_err(|e| bad_input(e.to_string()))?)
+        }
+        Ok(None) => None,
+        Err(e) => return Err(bad_input(e.to_string())),
+    };
+    if let Some(folder) = &mut folder {
+        for (n, _) in rainbough::render::pov_scenes(&args.out) {
+            folder.will_write(&format!("frames/frame_{n:05}.png"))?;
+        }
+        if !args.pictures.no_video {
+            folder.will_write("rain.mp4")?;
+            folder.will_write("rain.gif")?;
+        }
+    }
+    let stop = super::run::stop_on_signals()?;
+    let result = render_and_video(&args.out, &args.pictures, size, args.fps, args.quiet, &stop);
+    if let Some(folder) = &mut folder {
+        folder.save()?;
+        folder.close()?;
+    }
+    result
 }
 
 /// Renders the POV-Ray scenes in `out_dir`/pov/ at `size`, then the video.
@@ -37,6 +74,7 @@ pub fn render_and_video(
     size: (u32, u32),
     fps: f64,
     quiet: bool,
+    stop: &AtomicBool,
 ) -> anyhow::Result<()> {
     check_size(size)?;
     let (width, height) = size;
@@ -47,9 +85,16 @@ pub fn render_and_video(
         "povray {bar:40} frame {pos}/{len}  {per_sec}  eta {eta}",
         quiet,
     );
-    let report = rainbough::render::render_frames(out_dir, jobs, width, height, quality, |d, _| {
-        bar.set_position(d as u64);
-    })
+    let stopped = || stop.load(Ordering::SeqCst);
+    let report = rainbough::render::render_frames(
+        out_dir,
+        jobs,
+        width,
+        height,
+        quality,
+        |d, _| bar.set_position(d as u64),
+        &stopped,
+    )
     .with_context(|| {
         format!(
             "rendering {} (the scenes are in {}/pov/; `rainbough render {}` renders them once POV-Ray is there)",
@@ -59,6 +104,13 @@ pub fn render_and_video(
         )
     })?;
     bar.finish_and_clear();
+    if stopped() {
+        return Err(anyhow::Error::new(super::run::Interrupted(format!(
+            "interrupted: {} frames rendered, POV-Ray stopped; `rainbough render {}` renders the rest",
+            report.rendered,
+            out_dir.display()
+        ))));
+    }
     for w in &report.warnings {
         eprintln!("povray warning: {w}");
     }

@@ -126,6 +126,15 @@ pub struct Collider {
     pad: f64,
 }
 
+/// What of a [`Collider`] changes as the world moves.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+pub(crate) struct ColliderState {
+    leaf_previous: Vec<Frame>,
+    leaf_now: Vec<Frame>,
+    bark_previous: Vec<DVec3>,
+    bark_now: Vec<DVec3>,
+}
+
 /// Bark triangles per entry of the top tree: consecutive triangles of a
 /// tube are neighbours, and testing a few more triangles per candidate is
 /// cheaper than keeping thousands of entries up to date every step.
@@ -259,6 +268,39 @@ impl Collider {
                 .flat_map(|&c| [a.transform_point(c), b.transform_point(c)]),
             self.pad + 0.5 * swing,
         )
+    }
+
+    /// The poses at the start and the end of the last step, for a
+    /// checkpoint.
+    pub(crate) fn dynamic_state(&self) -> ColliderState {
+        ColliderState {
+            leaf_previous: self.leaf_previous.clone(),
+            leaf_now: self.leaf_now.clone(),
+            bark_previous: self.bark_previous.clone(),
+            bark_now: self.bark_now.clone(),
+        }
+    }
+
+    /// Puts back the poses of a checkpoint and refits the top tree to
+    /// them (its shape, made at build, is the same).
+    pub(crate) fn restore_dynamic_state(&mut self, state: ColliderState) -> Result<(), String> {
+        if state.leaf_now.len() != self.leaf_now.len()
+            || state.bark_now.len() != self.bark_now.len()
+            || state.leaf_previous.len() != state.leaf_now.len()
+            || state.bark_previous.len() != state.bark_now.len()
+        {
+            return Err("the saved collision geometry has another size".into());
+        }
+        self.leaf_previous = state.leaf_previous;
+        self.leaf_now = state.leaf_now;
+        self.bark_previous = state.bark_previous;
+        self.bark_now = state.bark_now;
+        let boxes = self.top_boxes();
+        for (k, b) in boxes.into_iter().enumerate() {
+            self.top.insert_or_update_partially(b, k as u32, 0.0);
+        }
+        self.top.refit(&mut self.workspace);
+        Ok(())
     }
 
     /// Moves the geometry to its new pose (leaf frames and bark vertex

@@ -25,6 +25,10 @@ pub struct ExportError {
     pub reason: std::io::Error,
 }
 
+/// Told of each file a writer is about to write, before it exists (a
+/// run's [`OutputFolder`](crate::run::folder::OutputFolder) journals it).
+pub type Journal<'a> = &'a mut dyn FnMut(&Path) -> Result<(), ExportError>;
+
 /// Writes `bytes` to `path` through a temporary file in the same folder.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ExportError> {
     let err = |reason| ExportError {

@@ -11,7 +11,7 @@ use crate::water::DropState;
 use crate::world::World;
 
 /// A drop drawn as a sphere of its volume.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct DropSphere {
     /// Centre, world coordinates, m.
     pub centre: DVec3,
@@ -99,7 +99,7 @@ pub fn rest_joint_frames(world: &World) -> Vec<Frame> {
 }
 
 /// The animation so far, one entry per recorded frame.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct Recording {
     /// Also record the deformed bark (USD writes it as time-sampled
     /// points; glTF skins it and does not need it).

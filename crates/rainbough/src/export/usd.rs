@@ -24,7 +24,7 @@ use glam::{DMat4, DQuat, DVec3};
 
 use crate::export::gltf::{BARK_COLOUR, BARK_ROUGHNESS, WATER_IOR, look_rotation, png_bytes};
 use crate::export::recording::{DropSphere, Recording};
-use crate::export::{ExportError, write_atomic};
+use crate::export::{ExportError, Journal, write_atomic};
 use crate::world::World;
 
 /// The folder of the stage's textures, relative to the stage.
@@ -249,6 +249,7 @@ pub fn write_usda(
     rec: &Recording,
     dir: &Path,
     name: &str,
+    journal: Journal<'_>,
 ) -> Result<(), ExportError> {
     let frames = &rec.frames;
     let fps = world.scene.simulation.frame_rate;
@@ -433,8 +434,11 @@ pub fn write_usda(
         }
     });
     for (file, img) in textures {
-        write_atomic(&dir.join(TEXTURE_DIR).join(file), &png_bytes(img))?;
+        let path = dir.join(TEXTURE_DIR).join(file);
+        journal(&path)?;
+        write_atomic(&path, &png_bytes(img))?;
     }
+    journal(&dir.join(name))?;
     write_atomic(&dir.join(name), t.s.as_bytes())
 }
 

@@ -5,7 +5,7 @@ use glam::DVec3;
 use super::drop_volume;
 
 /// Falling drops, as parallel arrays.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Drops {
     /// Positions now, m.
     pub position: Vec<DVec3>,

@@ -85,6 +85,50 @@ pub struct Rain {
     gravity: glam::DVec3,
 }
 
+/// What of a [`Rain`] changes as it falls: the drops in the air, the
+/// generator, the random signals drawn so far.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+pub(crate) struct RainState {
+    drops: Drops,
+    rng: Pcg64,
+    signal: Signal,
+    scripted_done: Vec<bool>,
+    air: Option<glam::DVec3>,
+    gravity: glam::DVec3,
+}
+
+impl Rain {
+    /// The state, for a checkpoint.
+    pub(crate) fn dynamic_state(&self) -> RainState {
+        RainState {
+            drops: self.drops.clone(),
+            rng: self.rng.clone(),
+            signal: self.signal.clone(),
+            scripted_done: self.scripted_done.clone(),
+            air: self.air,
+            gravity: self.gravity,
+        }
+    }
+
+    /// Puts back a state of the same scene's rain.
+    pub(crate) fn restore_dynamic_state(&mut self, state: RainState) -> Result<(), String> {
+        if state.scripted_done.len() != self.scripted_done.len() {
+            return Err(format!(
+                "{} scripted drops saved, the scene has {}",
+                state.scripted_done.len(),
+                self.scripted_done.len()
+            ));
+        }
+        self.drops = state.drops;
+        self.rng = state.rng;
+        self.signal = state.signal;
+        self.scripted_done = state.scripted_done;
+        self.air = state.air;
+        self.gravity = state.gravity;
+        Ok(())
+    }
+}
+
 /// What [`Rain::spawn`] added.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Spawned {

@@ -9,7 +9,7 @@ use super::{MM_PER_H, Rain, Schedule, drag, mean_volume, smallest_diameter};
 /// A seeded random signal in [-1, 1], linear between knots; knots are drawn
 /// as time reaches them, so the signal depends only on the generator's
 /// sequence.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub(super) struct Signal {
     knots: Vec<[f64; 3]>,
 }

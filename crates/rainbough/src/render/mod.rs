@@ -68,7 +68,9 @@ pub fn pov_scenes(out_dir: &Path) -> Vec<(u64, PathBuf)> {
 /// Renders every `pov/frame_NNNNN.pov` of `out_dir` that has no
 /// `frames/frame_NNNNN.png` yet with POV-Ray, `jobs` at a time;
 /// `progress(done, total)` is called as frames finish. Stops at the first
-/// frame POV-Ray fails on, naming it.
+/// frame POV-Ray fails on, naming it; when `stop()` turns true, starts no
+/// more frames and stops the POV-Ray processes running (their frames are
+/// left unrendered, for the next render).
 pub fn render_frames(
     out_dir: &Path,
     jobs: usize,
@@ -76,6 +78,7 @@ pub fn render_frames(
     height: u32,
     quality: Quality,
     progress: impl Fn(usize, usize) + Sync,
+    stop: &(dyn Fn() -> bool + Sync),
 ) -> Result<RenderReport, ToolError> {
     let scenes = pov_scenes(out_dir);
     let frames = out_dir.join("frames");
@@ -107,12 +110,12 @@ pub fn render_frames(
             scope.spawn(|| {
                 loop {
                     let k = next.fetch_add(1, Ordering::SeqCst);
-                    if k >= todo.len() || failure.lock().expect("no poison").is_some() {
+                    if k >= todo.len() || failure.lock().expect("no poison").is_some() || stop() {
                         return;
                     }
                     let (n, scene) = todo[k];
                     let png = frames.join(format!("frame_{n:05}.png"));
-                    match tools::povray(scene, &png, width, height, quality) {
+                    match tools::povray(scene, &png, width, height, quality, stop) {
                         Ok(r) => {
                             warnings
                                 .lock()
@@ -121,6 +124,7 @@ pub fn render_frames(
                             let d = done.fetch_add(1, Ordering::SeqCst) + 1;
                             progress(d, todo.len());
                         }
+                        Err(_) if stop() => return,
                         Err(e) => {
                             failure.lock().expect("no poison").get_or_insert(e);
                             return;

@@ -17,7 +17,7 @@ use std::path::{Path, PathBuf};
 use glam::{DVec2, DVec3};
 use image::{Rgba, RgbaImage};
 
-use crate::export::{ExportError, write_atomic};
+use crate::export::{ExportError, Journal, write_atomic};
 use crate::water::drop::sphere_radius;
 use crate::water::{DropState, surface};
 use crate::world::{LeafId, World};
@@ -235,8 +235,13 @@ pub fn leaf_water_mesh(world: &World, k: usize) -> (Vec<DVec3>, Vec<[u32; 3]>) {
 /// textures it needs into `dir`; returns the scene's path. The image size
 /// and the quality are chosen when it is rendered: the camera follows the
 /// image's aspect, and photons are on when the scene is rendered with
-/// `Declare=Photons=1` (what the `final` quality passes).
-pub fn write_frame(world: &World, dir: &Path) -> Result<PathBuf, ExportError> {
+/// `Declare=Photons=1` (what the `final` quality passes). `journal` hears
+/// of each file before it is written.
+pub fn write_frame(
+    world: &World,
+    dir: &Path,
+    journal: Journal<'_>,
+) -> Result<PathBuf, ExportError> {
     let frame = world.frame;
     let now = world.time();
     let water = &world.scene.water;
@@ -310,12 +315,14 @@ pub fn write_frame(world: &World, dir: &Path) -> Result<PathBuf, ExportError> {
         let name = if lw.is_wet() {
             let name = format!("leaf_{k}_{frame:05}.png");
             let png = leaf_texture(world, k);
+            journal(&tex_dir.join(&name))?;
             write_png(&tex_dir.join(&name), &png)?;
             name
         } else {
             let name = format!("kind_{}_dry.png", leaf.template);
             let path = tex_dir.join(&name);
             if !path.exists() {
+                journal(&path)?;
                 write_png(&path, &template.textures.dry)?;
             }
             name
@@ -365,6 +372,7 @@ pub fn write_frame(world: &World, dir: &Path) -> Result<PathBuf, ExportError> {
         );
     }
     let path = dir.join(format!("frame_{frame:05}.pov"));
+    journal(&path)?;
     write_atomic(&path, s.as_bytes())?;
     Ok(path)
 }

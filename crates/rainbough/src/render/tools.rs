@@ -76,6 +76,7 @@ pub fn povray(
     width: u32,
     height: u32,
     quality: Quality,
+    stop: &(dyn Fn() -> bool + Sync),
 ) -> Result<PovrayReport, ToolError> {
     let dir = scene.parent().unwrap_or(Path::new("."));
     let name = scene
@@ -99,21 +100,20 @@ pub fn povray(
         Quality::Draft => args.extend(["+Q5".into(), "-A".into()]),
         Quality::Final => args.extend(["+Q9".into(), "+A0.3".into(), "Declare=Photons=1".into()]),
     }
-    let out = Command::new("povray")
-        .args(&args)
-        .current_dir(dir)
-        .output()
-        .map_err(|e| match e.kind() {
-            std::io::ErrorKind::NotFound => ToolError::Missing {
-                program: "povray",
-                package: "povray",
-            },
-            _ => ToolError::Failed {
-                program: "povray",
-                input: scene.display().to_string(),
-                status: e.to_string(),
-                log: String::new(),
-            },
+    let out =
+        run_stoppable(Command::new("povray").args(&args).current_dir(dir), stop).map_err(|e| {
+            match e.kind() {
+                std::io::ErrorKind::NotFound => ToolError::Missing {
+                    program: "povray",
+                    package: "povray",
+                },
+                _ => ToolError::Failed {
+                    program: "povray",
+                    input: scene.display().to_string(),
+                    status: e.to_string(),
+                    log: String::new(),
+                },
+            }
         })?;
     let produced = dir.join(&tmp);
     if !out.status.success() || !produced.exists() {
@@ -142,6 +142,59 @@ pub fn povray(
         .map(str::to_string)
         .collect();
     Ok(PovrayReport { warnings })
+}
+
+/// Runs `command` to its end, capturing its output, like
+/// [`Command::output`]; kills it when `stop()` turns true (checked every
+/// 50 ms).
+fn run_stoppable(
+    command: &mut Command,
+    stop: &(dyn Fn() -> bool + Sync),
+) -> std::io::Result<std::process::Output> {
+    use std::io::Read;
+    use std::process::Stdio;
+    let mut child = command
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()?;
+    // Drain both pipes beside the wait, so a chatty child cannot block.
+    let drain = |pipe: Option<Box<dyn Read + Send>>| {
+        std::thread::spawn(move || {
+            let mut buf = Vec::new();
+            if let Some(mut p) = pipe {
+                let _ = p.read_to_end(&mut buf);
+            }
+            buf
+        })
+    };
+    let out = drain(
+        child
+            .stdout
+            .take()
+            .map(|p| Box::new(p) as Box<dyn Read + Send>),
+    );
+    let err = drain(
+        child
+            .stderr
+            .take()
+            .map(|p| Box::new(p) as Box<dyn Read + Send>),
+    );
+    let status = loop {
+        if let Some(status) = child.try_wait()? {
+            break status;
+        }
+        if stop() {
+            let _ = child.kill();
+            break child.wait()?;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    };
+    Ok(std::process::Output {
+        status,
+        stdout: out.join().unwrap_or_default(),
+        stderr: err.join().unwrap_or_default(),
+    })
 }
 
 fn move_file(from: &Path, to: &Path) -> Result<(), ToolError> {

@@ -108,12 +108,12 @@ pub struct StepStats {
 /// Derived data that depend on the structure and the masses only.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Cache {
-    bounds: Option<(f64, f64)>,
+    pub(crate) bounds: Option<(f64, f64)>,
     implicit: Option<Implicit>,
     /// BDF2's previous state: positions, velocities and the step that led
     /// from them to the current state (cleared by
     /// [`RodSystem::set_state`](super::RodSystem::set_state)).
-    previous: Option<Previous>,
+    pub(crate) previous: Option<Previous>,
 }
 
 impl Cache {
@@ -137,8 +137,8 @@ impl Cache {
 }
 
 /// The state one step back, for BDF2.
-#[derive(Clone, Debug)]
-struct Previous {
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+pub(crate) struct Previous {
     positions: Vec<DVec3>,
     velocities: Vec<DVec3>,
     step: f64,

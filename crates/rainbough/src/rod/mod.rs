@@ -76,6 +76,16 @@ pub enum RodError {
     },
 }
 
+/// What of a [`RodSystem`] changes as it steps.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+pub(crate) struct RodState {
+    time: f64,
+    positions: Vec<DVec3>,
+    velocities: Vec<DVec3>,
+    bounds: Option<(f64, f64)>,
+    previous: Option<integrate::Previous>,
+}
+
 /// A rigid frame: the map `p -> origin + rotation * p` from local to world.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Frame {
@@ -671,6 +681,36 @@ impl RodSystem {
             }
         }
         e
+    }
+
+    /// The dynamic state (time, positions, velocities, and what the
+    /// integrators carry from step to step), for a checkpoint.
+    pub(crate) fn dynamic_state(&self) -> RodState {
+        RodState {
+            time: self.time,
+            positions: self.positions.clone(),
+            velocities: self.velocities.clone(),
+            bounds: self.cache.bounds,
+            previous: self.cache.previous.clone(),
+        }
+    }
+
+    /// Puts back a state from [`dynamic_state`](Self::dynamic_state) of a
+    /// system built the same way.
+    pub(crate) fn restore_dynamic_state(&mut self, state: RodState) -> Result<(), String> {
+        let n = self.positions.len();
+        if state.positions.len() != n || state.velocities.len() != n {
+            return Err(format!(
+                "{} rod nodes saved, the scene builds {n}",
+                state.positions.len()
+            ));
+        }
+        self.time = state.time;
+        self.positions = state.positions;
+        self.velocities = state.velocities;
+        self.cache.bounds = state.bounds;
+        self.cache.previous = state.previous;
+        Ok(())
     }
 
     /// Sets node positions and velocities (initial conditions).

@@ -5,18 +5,24 @@
 //! which are not), the plots (`plots/*.svg`, [`plot`]) and the animation
 //! for other tools: `anim.glb` and `anim.usda` with its `textures/`.
 
+pub mod checkpoint;
+pub mod folder;
 pub mod plot;
 
-use std::path::PathBuf;
+use std::ops::ControlFlow;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
-use crate::export::{ExportError, world_obj, write_atomic};
+use crate::export::recording::Recording;
+use crate::export::{ExportError, world_obj};
 use crate::scene::ResolvedModel;
 use crate::water::{WaterEvents, WaterLedger};
 use crate::world::{StageTimings, World, WorldCounts, WorldError};
+use checkpoint::{CHECKPOINT_FILE, Checkpoint};
+use folder::{FolderError, OutputFolder, RunManifest, RunStatus};
 
 /// Most worker threads a run or a benchmark may ask for: more than any
 /// machine has cores, and few enough that starting them is instant.
@@ -44,6 +50,9 @@ pub enum RunError {
     /// An output could not be written.
     #[error(transparent)]
     Export(#[from] ExportError),
+    /// The output folder's manifest is not one of ours.
+    #[error(transparent)]
+    Folder(#[from] FolderError),
     /// The frame renderer failed.
     #[error("drawing frame {frame} failed: {reason}")]
     Draw {
@@ -73,6 +82,28 @@ pub struct RunOptions {
     /// Render every frame with the preview renderer into
     /// `frames/frame_NNNNN.png`, at this width and height.
     pub preview: Option<(u32, u32)>,
+    /// Save a checkpoint every this many simulated seconds (and at an
+    /// interrupt); 0 never (`output.checkpoint_every`).
+    pub checkpoint_every: f64,
+}
+
+impl RunOptions {
+    /// What the scene's `[output]` asks for, into `out_dir`, without
+    /// pictures or POV-Ray scenes.
+    #[must_use]
+    pub fn of_scene(scene: &crate::scene::Scene, out_dir: PathBuf) -> Self {
+        let o = &scene.output;
+        Self {
+            out_dir,
+            obj_every: o.obj_every,
+            pov: false,
+            gltf: o.gltf,
+            gltf_wet_textures: o.gltf_wet_textures,
+            usd: o.usd != crate::scene::UsdFormat::Off,
+            preview: None,
+            checkpoint_every: o.checkpoint_every,
+        }
+    }
 }
 
 /// One frame's figures.
@@ -114,6 +145,13 @@ pub struct LeafWaterRecord {
 /// What `summary.json` holds.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RunSummary {
+    /// How the run ended: complete, interrupted (the figures describe the
+    /// frames simulated) or failed (`error` says why).
+    #[serde(default)]
+    pub status: RunStatus,
+    /// Why the run failed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub error: Option<String>,
     /// Scene name.
     pub scene: String,
     /// Model choices.
@@ -169,7 +207,7 @@ pub struct RunTimings {
 /// and the [`RunSummary`] of the frames so far. [`run`] keeps one, and so
 /// can a script that steps a world itself (the Python package does), so
 /// both give the same summary for the same scene and seed.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct RunRecorder {
     /// Each leaf apex when the recorder was made (the rest pose, if made
     /// before the first step), m.
@@ -241,6 +279,8 @@ impl RunRecorder {
             at
         };
         RunSummary {
+            status: RunStatus::Complete,
+            error: None,
             scene: world.scene.name.clone(),
             model: world.model.clone(),
             seed: world.scene.simulation.seed,
@@ -276,52 +316,20 @@ impl RunRecorder {
     }
 }
 
-/// Removes the per-frame files an earlier run left in `out_dir`
-/// (`frames/frame_NNNNN.obj` and `.png`, `pov/frame_NNNNN.pov` and the leaf
-/// textures in `pov/tex/`), so the folder shows only this run's frames.
-/// Other files are left alone.
-pub fn clear_frames(out_dir: &std::path::Path) -> Result<(), ExportError> {
-    let numbered = |name: &str, prefix: &str, suffixes: &[&str]| {
-        name.strip_prefix(prefix).is_some_and(|r| {
-            suffixes.iter().any(|s| {
-                r.strip_suffix(s).is_some_and(|d| {
-                    let d = d.rsplit('_').next().unwrap_or(d);
-                    !d.is_empty() && d.bytes().all(|b| b.is_ascii_digit())
-                })
-            })
-        })
-    };
-    for (sub, prefix, suffixes) in [
-        ("frames", "frame_", &[".obj", ".png"][..]),
-        ("pov", "frame_", &[".pov"][..]),
-        ("pov/tex", "leaf_", &[".png"][..]),
-        ("pov/tex", "kind_", &["_dry.png"][..]),
-    ] {
-        let dir = out_dir.join(sub);
-        let Ok(entries) = std::fs::read_dir(&dir) else {
-            continue;
-        };
-        for entry in entries.flatten() {
-            let name = entry.file_name();
-            let name = name.to_string_lossy();
-            let ours = if prefix == "kind_" {
-                name.starts_with("kind_") && name.ends_with("_dry.png")
-            } else {
-                numbered(&name, prefix, suffixes)
-            };
-            if ours {
-                std::fs::remove_file(entry.path()).map_err(|reason| ExportError {
-                    path: entry.path().display().to_string(),
-                    reason,
-                })?;
-            }
-        }
-    }
-    Ok(())
+/// How a run ended, and what it wrote.
+#[derive(Clone, Debug)]
+pub struct RunOutcome {
+    /// Complete, or interrupted.
+    pub status: RunStatus,
+    /// What `summary.json` holds.
+    pub summary: RunSummary,
+    /// What `timings.json` holds.
+    pub timings: RunTimings,
 }
 
-/// Runs the world for its scene's duration; `progress(frame, total)` is
-/// called after each frame.
+/// Runs the world for its scene's duration into `options.out_dir`, which
+/// it claims ([`OutputFolder::claim`]); `progress(frame, total)` is called
+/// after each frame.
 pub fn run(
     world: &mut World,
     options: &RunOptions,
@@ -343,58 +351,102 @@ pub fn run_with(
     renderer: &mut dyn crate::render::FrameRenderer,
     mut progress: impl FnMut(u64, u64),
 ) -> Result<(RunSummary, RunTimings), RunError> {
+    let manifest = RunManifest::new(
+        &world.scene.name,
+        world.scene.simulation.seed,
+        world.frame_count(),
+        Vec::new(),
+    );
+    let (mut folder, _) = OutputFolder::claim(&options.out_dir, manifest)?;
+    let outcome = run_in(world, &mut folder, options, renderer, None, |f, t| {
+        progress(f, t);
+        ControlFlow::Continue(())
+    })?;
+    folder.finish(outcome.status, None)?;
+    Ok((outcome.summary, outcome.timings))
+}
+
+/// The frames of a run, into a claimed (or reopened) `folder`: from the
+/// start, or from `resume`, a checkpoint of the same scene (the world must
+/// be built from [`Checkpoint::scene`]). After each frame,
+/// `progress(frame, total)` says whether to go on: on `Break` the run
+/// stops there as interrupted, writing its summary (status
+/// "interrupted"), timings, plots, animation and a checkpoint to resume
+/// from. A failure of the world writes a summary with status "failed" and
+/// the error, and ends the folder as failed. The caller ends the folder
+/// ([`OutputFolder::finish`]) after what it writes itself.
+pub fn run_in(
+    world: &mut World,
+    folder: &mut OutputFolder,
+    options: &RunOptions,
+    renderer: &mut dyn crate::render::FrameRenderer,
+    resume: Option<Checkpoint>,
+    mut progress: impl FnMut(u64, u64) -> ControlFlow<()>,
+) -> Result<RunOutcome, RunError> {
     let total = world.frame_count();
-    let mut recorder = RunRecorder::new(world);
     let start = Instant::now();
-    let mut sim_wall = 0.0;
-    let frames_dir = options.out_dir.join("frames");
-    if options.pov {
-        // Frame 0: the rest pose before the first step.
-        crate::render::pov::write_frame(world, &options.out_dir.join("pov"))?;
-    }
-    let animate = options.gltf || options.usd;
-    let mut animation = crate::export::recording::Recording::new(options.usd);
-    if animate {
-        animation.record(world);
-    }
-    let mut preview_wall = 0.0;
-    let mut previewed = 0u64;
-    let mut preview = |world: &World| -> Result<(), RunError> {
-        if let Some((w, h)) = options.preview {
-            let t = Instant::now();
-            let path = frames_dir.join(format!("frame_{:05}.png", world.frame));
-            let img = renderer
-                .draw(world, w, h)
-                .map_err(|reason| RunError::Draw {
-                    frame: world.frame,
-                    reason,
-                })?;
-            crate::render::preview::write_image(&img, &path)?;
-            preview_wall += t.elapsed().as_secs_f64();
-            previewed += 1;
-        }
-        Ok(())
+    let mut frames = Frames {
+        options,
+        renderer,
+        preview_wall: 0.0,
+        previewed: 0,
     };
-    preview(world)?;
-    for _ in 0..total {
-        let t = Instant::now();
-        world.step_frame()?;
-        sim_wall += t.elapsed().as_secs_f64();
-        recorder.record(world);
-        if options.pov {
-            crate::render::pov::write_frame(world, &options.out_dir.join("pov"))?;
+    let animate = options.gltf || options.usd;
+    let (mut recorder, mut animation) = match resume {
+        Some(cp) => {
+            world.restore(cp.world).map_err(|reason| {
+                RunError::Folder(FolderError::Manifest {
+                    path: folder.path(CHECKPOINT_FILE).display().to_string(),
+                    reason: format!("does not fit the scene: {reason}"),
+                })
+            })?;
+            (cp.recorder, cp.animation)
         }
+        None => {
+            let recorder = RunRecorder::new(world);
+            let mut animation = Recording::new(options.usd);
+            if animate {
+                animation.record(world);
+            }
+            // Frame 0: the rest pose before the first step.
+            frames.write(world, folder)?;
+            (recorder, animation)
+        }
+    };
+    let checkpoint_frames = (options.checkpoint_every > 0.0)
+        .then(|| ((options.checkpoint_every / world.frame_dt()).round() as u64).max(1));
+    let mut sim_wall = 0.0;
+    let mut stepped = 0u64;
+    let mut status = RunStatus::Complete;
+    while world.frame < total {
+        let t = Instant::now();
+        if let Err(e) = world.step_frame() {
+            let mut summary = recorder.into_summary(world);
+            summary.status = RunStatus::Failed;
+            summary.error = Some(e.to_string());
+            write_json(folder, "summary.json", &summary)?;
+            folder.finish(RunStatus::Failed, Some(e.to_string()))?;
+            return Err(e.into());
+        }
+        sim_wall += t.elapsed().as_secs_f64();
+        stepped += 1;
+        recorder.record(world);
         if animate {
             animation.record(world);
         }
-        preview(world)?;
-        if options.obj_every > 0 && world.frame % options.obj_every as u64 == 0 {
-            let path = frames_dir.join(format!("frame_{:05}.obj", world.frame));
-            write_atomic(&path, world_obj(world).as_bytes())?;
+        frames.write(world, folder)?;
+        folder.set_frames_done(world.frame);
+        let stop = progress(world.frame, total).is_break() && world.frame < total;
+        if stop || checkpoint_frames.is_some_and(|n| world.frame % n == 0 && world.frame < total) {
+            save_checkpoint(world, folder, &recorder, &animation)?;
         }
-        progress(world.frame, total);
+        if stop {
+            status = RunStatus::Interrupted;
+            break;
+        }
     }
     let mut summary = recorder.into_summary(world);
+    summary.status = status;
     if options.gltf {
         summary.interchange.push(GLTF_FILE.into());
     }
@@ -404,25 +456,116 @@ pub fn run_with(
     let timings = RunTimings {
         wall_s: start.elapsed().as_secs_f64(),
         stages: world.timings,
-        frames_per_second: total as f64 / sim_wall.max(f64::MIN_POSITIVE),
-        preview_frames_per_second: (previewed > 0)
-            .then(|| previewed as f64 / preview_wall.max(f64::MIN_POSITIVE)),
+        frames_per_second: stepped as f64 / sim_wall.max(f64::MIN_POSITIVE),
+        preview_frames_per_second: (frames.previewed > 0)
+            .then(|| frames.previewed as f64 / frames.preview_wall.max(f64::MIN_POSITIVE)),
     };
-    let json = serde_json::to_string_pretty(&summary).expect("summaries serialise");
-    write_atomic(&options.out_dir.join("summary.json"), json.as_bytes())?;
-    let json = serde_json::to_string_pretty(&timings).expect("timings serialise");
-    write_atomic(&options.out_dir.join("timings.json"), json.as_bytes())?;
-    plot::write_plots(&summary, &options.out_dir.join("plots"))?;
+    write_json(folder, "summary.json", &summary)?;
+    write_json(folder, "timings.json", &timings)?;
+    for name in plot::PLOTS {
+        folder.will_write(&format!("plots/{name}.svg"))?;
+    }
+    plot::write_plots(&summary, &folder.path("plots"))?;
     if options.gltf {
-        crate::export::gltf::write_glb(
-            world,
-            &animation,
-            options.gltf_wet_textures,
-            &options.out_dir.join(GLTF_FILE),
-        )?;
+        let path = folder.path(GLTF_FILE);
+        folder.will_write(GLTF_FILE)?;
+        crate::export::gltf::write_glb(world, &animation, options.gltf_wet_textures, &path)?;
     }
     if options.usd {
-        crate::export::usd::write_usda(world, &animation, &options.out_dir, USD_FILE)?;
+        let dir = folder.dir().to_path_buf();
+        crate::export::usd::write_usda(world, &animation, &dir, USD_FILE, &mut |p| {
+            folder.will_write_path(p)
+        })?;
     }
-    Ok((summary, timings))
+    if status == RunStatus::Complete {
+        remove_checkpoint(folder)?;
+    }
+    folder.save()?;
+    Ok(RunOutcome {
+        status,
+        summary,
+        timings,
+    })
+}
+
+/// The per-frame files: POV-Ray scenes, preview pictures, meshes.
+struct Frames<'a> {
+    options: &'a RunOptions,
+    renderer: &'a mut dyn crate::render::FrameRenderer,
+    preview_wall: f64,
+    previewed: u64,
+}
+
+impl Frames<'_> {
+    fn write(&mut self, world: &World, folder: &mut OutputFolder) -> Result<(), RunError> {
+        let frame = world.frame;
+        if self.options.pov {
+            let dir = folder.path("pov");
+            crate::render::pov::write_frame(world, &dir, &mut |p| folder.will_write_path(p))?;
+        }
+        if let Some((w, h)) = self.options.preview {
+            let t = Instant::now();
+            let name = format!("frames/frame_{frame:05}.png");
+            let img = self
+                .renderer
+                .draw(world, w, h)
+                .map_err(|reason| RunError::Draw { frame, reason })?;
+            folder.will_write(&name)?;
+            crate::render::preview::write_image(&img, &folder.path(&name))?;
+            self.preview_wall += t.elapsed().as_secs_f64();
+            self.previewed += 1;
+        }
+        let every = self.options.obj_every as u64;
+        if every > 0 && frame > 0 && frame % every == 0 {
+            let name = format!("frames/frame_{frame:05}.obj");
+            folder.write(&name, world_obj(world).as_bytes())?;
+        }
+        Ok(())
+    }
+}
+
+fn write_json(
+    folder: &mut OutputFolder,
+    name: &str,
+    value: &impl Serialize,
+) -> Result<(), ExportError> {
+    let json = serde_json::to_string_pretty(value).expect("results serialise");
+    folder.write(name, json.as_bytes())
+}
+
+/// Saves the run's state to `checkpoint.bin`, atomically.
+fn save_checkpoint(
+    world: &World,
+    folder: &mut OutputFolder,
+    recorder: &RunRecorder,
+    animation: &Recording,
+) -> Result<(), RunError> {
+    let cp = Checkpoint {
+        scene_toml: world.scene.to_toml(),
+        base_dir: absolute(&world.scene.base_dir),
+        world: world.state(),
+        recorder: recorder.clone(),
+        animation: animation.clone(),
+    };
+    folder.write(CHECKPOINT_FILE, &cp.to_bytes())?;
+    folder.save()?;
+    Ok(())
+}
+
+fn remove_checkpoint(folder: &OutputFolder) -> Result<(), ExportError> {
+    let path = folder.path(CHECKPOINT_FILE);
+    match std::fs::remove_file(&path) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+        Err(reason) => Err(ExportError {
+            path: path.display().to_string(),
+            reason,
+        }),
+    }
+}
+
+/// `path` from the root, so a resume from another working folder finds the
+/// scene's meshes.
+fn absolute(path: &Path) -> PathBuf {
+    std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf())
 }

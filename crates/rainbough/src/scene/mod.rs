@@ -392,6 +392,9 @@ pub struct OutputSection {
     /// USD export of the animation: "ascii" writes `anim.usda` and its
     /// textures into `textures/`, "off" nothing (default: "ascii").
     pub usd: UsdFormat,
+    /// Save the run's state into `checkpoint.bin` every this many
+    /// simulated seconds, for `rainbough resume`; 0 never (default: 1).
+    pub checkpoint_every: f64,
 }
 
 impl Default for OutputSection {
@@ -402,6 +405,7 @@ impl Default for OutputSection {
             gltf: true,
             gltf_wet_textures: false,
             usd: UsdFormat::Ascii,
+            checkpoint_every: 1.0,
         }
     }
 }
@@ -665,6 +669,12 @@ impl Scene {
             "simulation.frame_rate",
             sim.frame_rate,
             "a rate in [1, 10000] per s",
+        )?;
+        check(
+            self.output.checkpoint_every.is_finite() && self.output.checkpoint_every >= 0.0,
+            "output.checkpoint_every",
+            self.output.checkpoint_every,
+            "a time >= 0 s (0: no checkpoints)",
         )?;
         check(
             (1..=100_000).contains(&sim.steps_per_frame),

@@ -33,7 +33,7 @@ const CELLS: usize = TILE * TILE;
 const FLAT: [f32; 3] = [0.0, 0.0, 1.0];
 
 /// A drop's or tail sub-drop's cap: where, how much, which cells.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 struct Cap {
     q: DVec2,
     volume: f64,
@@ -51,11 +51,14 @@ impl Cap {
 }
 
 /// One tile of the maps.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 struct MapTile {
+    #[serde(with = "crate::serde_array")]
     height: [f32; CELLS],
+    #[serde(with = "crate::serde_array")]
     normal: [[f32; 3]; CELLS],
     /// Wetness over `zeta^(now - t_ref)` (see [`LeafMaps::update`]).
+    #[serde(with = "crate::serde_array")]
     wetness: [f32; CELLS],
     /// The trace tile's pass count `wetness` was filled at.
     stamps_seen: Option<u32>,
@@ -74,7 +77,7 @@ impl Default for MapTile {
 
 /// Height, normal and wetness maps of one leaf, N x N cells (cell `(i, j)`
 /// is column `i` along the vein, row `j` across).
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct LeafMaps {
     n: usize,
     tiles: BTreeMap<u32, Box<MapTile>>,

@@ -102,7 +102,7 @@ pub struct WaterEvents {
 }
 
 /// The water on one leaf.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct LeafWater {
     /// Drops on the leaf and hanging from it.
     pub drops: Vec<LeafDrop>,

@@ -18,7 +18,7 @@ pub const RELEASE_CLEARANCE: f64 = 1e-4;
 
 /// The motion of a leaf's frame at the last step it carried water, world
 /// axes.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 struct Sample {
     /// Velocity of the frame's origin, m/s.
     velocity: DVec3,
@@ -35,7 +35,7 @@ struct Sample {
 /// difference of the frame's velocity and angular velocity, in world axes.
 /// A dry leaf forgets its history ([`LeafMotionFilter::reset`]); its first
 /// wet step feels no acceleration.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct LeafMotionFilter {
     last: Option<Sample>,
 }

@@ -13,7 +13,7 @@ pub(crate) const TILE: usize = 16;
 
 /// A wet trace cell: the time the water last covered it and its distance
 /// then from the drop's centre, in cells.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub(crate) struct TraceCell {
     pub(crate) time: f32,
     pub(crate) cells: u8,
@@ -36,8 +36,9 @@ const DRY: TraceCell = TraceCell {
 };
 
 /// A tile of wet-trace cells and the last time water covered any of them.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub(crate) struct TraceTile {
+    #[serde(with = "crate::serde_array")]
     pub(crate) cells: [TraceCell; TILE * TILE],
     /// Passes of water over the tile so far (wrapping).
     pub(crate) stamps: u32,

@@ -48,6 +48,16 @@ pub struct LeafSet {
     motion: Vec<LeafMotionFilter>,
 }
 
+/// What of a [`LeafSet`] changes as it rains: the water, the maps, the
+/// counts and the motion filters.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+pub(crate) struct LeafState {
+    water: Vec<LeafWater>,
+    maps: Vec<LeafMaps>,
+    caught: Vec<u64>,
+    motion: Vec<LeafMotionFilter>,
+}
+
 impl LeafSet {
     /// The set of `leaves`, dry, with flat maps at their templates'
     /// resolutions.
@@ -64,6 +74,43 @@ impl LeafSet {
             motion: vec![LeafMotionFilter::default(); n],
             leaves,
         }
+    }
+
+    /// The state, for a checkpoint.
+    pub(crate) fn dynamic_state(&self) -> LeafState {
+        LeafState {
+            water: self.water.clone(),
+            maps: self.maps.clone(),
+            caught: self.caught.clone(),
+            motion: self.motion.clone(),
+        }
+    }
+
+    /// Puts back a state of the same scene's leaves.
+    pub(crate) fn restore_dynamic_state(&mut self, state: LeafState) -> Result<(), String> {
+        let n = self.leaves.len();
+        if [
+            state.water.len(),
+            state.maps.len(),
+            state.caught.len(),
+            state.motion.len(),
+        ]
+        .iter()
+        .any(|&m| m != n)
+        {
+            return Err(format!(
+                "{} leaves saved, the scene builds {n}",
+                state.water.len()
+            ));
+        }
+        if let Some(k) = (0..n).find(|&k| state.maps[k].resolution() != self.maps[k].resolution()) {
+            return Err(format!("leaf {k}'s maps have another resolution"));
+        }
+        self.water = state.water;
+        self.maps = state.maps;
+        self.caught = state.caught;
+        self.motion = state.motion;
+        Ok(())
     }
 
     /// Number of leaves.

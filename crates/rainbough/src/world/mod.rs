@@ -5,11 +5,12 @@
 //! from a scene (skeleton, bark, leaves, collision trees) in `build.rs`;
 //! the numbers the step reads, resolved once, in [`params`]; the leaves
 //! and their per-leaf state in [`leaves`]; the step's stages, one method
-//! each, in `step.rs`.
+//! each, in `step.rs`; the state a checkpoint saves in [`WorldState`].
 
 mod build;
 pub mod leaves;
 pub mod params;
+mod state;
 mod step;
 
 use std::path::Path;
@@ -30,6 +31,7 @@ use crate::water::{WaterEvents, WaterLedger};
 
 pub use leaves::{LeafId, LeafSet};
 pub use params::WorldParams;
+pub use state::WorldState;
 
 /// Errors of building or stepping a world.
 #[derive(Debug, thiserror::Error)]
