@@ -56,3 +56,13 @@ pub fn simulated_bar(seconds: f64, what: &str) -> ProgressBar {
 pub fn set_simulated(bar: &ProgressBar, t: f64) {
     bar.set_position((t * 1000.0).round() as u64);
 }
+
+/// A byte count for people: kB, MB, GB (powers of 1000).
+pub fn bytes(n: u64) -> String {
+    let n = n as f64;
+    match n {
+        n if n >= 1e9 => format!("{:.1} GB", n / 1e9),
+        n if n >= 1e6 => format!("{:.1} MB", n / 1e6),
+        n => format!("{:.0} kB", n / 1e3),
+    }
+}

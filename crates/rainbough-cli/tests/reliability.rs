@@ -117,13 +117,17 @@ fn ctrl_c_writes_the_record_and_exits_130() {
     assert_eq!(summary["history"].as_array().unwrap().len() as u64, frames);
     let manifest = json(&out.join("run.json"));
     assert_eq!(manifest["status"], "interrupted");
-    for f in ["timings.json", "anim.glb", "plots/ledger.svg", "checkpoint.bin"] {
+    for f in [
+        "timings.json",
+        "anim.glb",
+        "plots/ledger.svg",
+        "checkpoint.bin",
+    ] {
         assert!(out.join(f).exists(), "{f} written at the interrupt");
     }
     // No frame past the one the run stopped after.
     assert!(
-        !out
-            .join(format!("frames/frame_{:05}.png", frames + 1))
+        !out.join(format!("frames/frame_{:05}.png", frames + 1))
             .exists()
     );
     // `render` will not make a video of an unfinished run.
@@ -197,11 +201,25 @@ fn a_run_removes_what_the_earlier_run_wrote_and_nothing_else() {
     // A second run that draws nothing and writes no video: the first
     // run's frames, video and OBJ meshes go; the user's files stay.
     let o = rainbough(&[
-        "run", "--duration", "0.1", "--render", "none", "--quiet", "--out", o_str,
+        "run",
+        "--duration",
+        "0.1",
+        "--render",
+        "none",
+        "--quiet",
+        "--out",
+        o_str,
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
-    for gone in ["frames/frame_00006.png", "frames/frame_00006.obj", "rain.mp4"] {
-        assert!(!out.join(gone).exists(), "{gone} from the first run remains");
+    for gone in [
+        "frames/frame_00006.png",
+        "frames/frame_00006.obj",
+        "rain.mp4",
+    ] {
+        assert!(
+            !out.join(gone).exists(),
+            "{gone} from the first run remains"
+        );
     }
     for kept in ["notes.txt", "frames/frame_00099.png"] {
         assert_eq!(std::fs::read_to_string(out.join(kept)).unwrap(), "mine");
@@ -238,7 +256,10 @@ fn damaged_or_foreign_runs_are_not_resumed() {
     let mid = bytes.len() / 2;
     bytes[mid] ^= 0x10;
     std::fs::write(&path, &bytes).unwrap();
-    refused(&rainbough(&["resume", &o_str]), &["checkpoint.bin", "checksum"]);
+    refused(
+        &rainbough(&["resume", &o_str]),
+        &["checkpoint.bin", "checksum"],
+    );
     std::fs::write(&path, b"not a checkpoint").unwrap();
     refused(
         &rainbough(&["resume", &o_str]),

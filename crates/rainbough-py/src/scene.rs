@@ -322,7 +322,7 @@ impl Scene {
     /// Builds the scene and returns what it builds: the dict that
     /// `rainbough validate --json` prints (scene, rods, petioles, rings,
     /// nodes, springs, back_springs, leaves, vertices, facets, grid_sizes,
-    /// memory_estimate_bytes). Raises `ValueError` for a bad scene.
+    /// memory_estimate_bytes, disk_estimate_bytes). Raises `ValueError` for a bad scene.
     fn validate<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let (scene, origin) = (&self.inner, &self.origin);
         let (counts, sag_free) = py

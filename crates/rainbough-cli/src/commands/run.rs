@@ -11,6 +11,7 @@ use rainbough::render::FrameRenderer;
 use rainbough::render::preview::SoftwarePreview;
 use rainbough::render::tools;
 use rainbough::run::checkpoint::{CHECKPOINT_FILE, Checkpoint};
+use rainbough::run::estimate::{Extras, estimate};
 use rainbough::run::folder::{
     FolderError, MANIFEST_FILE, OutputFolder, RunManifest, RunStatus, read_manifest,
 };
@@ -22,7 +23,7 @@ use super::render::{make_video, render_and_video};
 use super::{build_world, load_scene, set_threads};
 use crate::args::{Cli, Command, RenderArg, ResumeArgs, RunArgs};
 use crate::bad_input;
-use crate::output::progress_bar;
+use crate::output::{bytes, progress_bar};
 
 /// Exit code of a run stopped by Ctrl-C or SIGTERM (128 + SIGINT, as
 /// shells report it).
@@ -85,6 +86,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
         )));
     }
     check_writable(&out_dir)?;
+    check_estimates(&world, args, &out_dir)?;
     let manifest = RunManifest::new(
         &scene.name,
         scene.simulation.seed,
@@ -310,6 +312,64 @@ fn afterwards(
         }
         _ => Ok(()),
     }
+}
+
+/// Above this many bytes a run says how much it will write.
+const WARN_DISK_BYTES: u64 = 10_000_000_000;
+
+/// Says what the run will take; refuses a run whose outputs would not fit
+/// on the output folder's file system.
+fn check_estimates(world: &World, args: &RunArgs, out_dir: &Path) -> anyhow::Result<()> {
+    let scene = &world.scene;
+    let size = args
+        .pictures
+        .size((scene.camera.width, scene.camera.height))?;
+    let render = args.render;
+    let drawn = matches!(render, RenderArg::Preview | RenderArg::Gpu);
+    let options = RunOptions {
+        pov: render == RenderArg::Povray,
+        preview: drawn.then_some(size),
+        ..RunOptions::of_scene(scene, out_dir.to_path_buf())
+    };
+    let extras = Extras {
+        video: (render != RenderArg::None && !args.pictures.no_video).then_some(size),
+        plot_pngs: tools::available("ffmpeg"),
+        povray: (render == RenderArg::Povray).then_some(size),
+    };
+    let e = estimate(world, &options, extras);
+    let largest = e
+        .disk_parts
+        .iter()
+        .take(3)
+        .map(|(name, b)| format!("{name} {}", bytes(*b)))
+        .collect::<Vec<_>>()
+        .join(", ");
+    let change = "output.obj_every (0: no meshes), the leaves' mesh_rows and mesh_cols, \
+                  simulation.duration or --duration, --render none";
+    if let Ok(free) = fs4::available_space(out_dir)
+        && e.disk_bytes > free
+    {
+        return Err(bad_input(format!(
+            "this run would write about {} ({largest}) but {} has {} free; make it smaller: {change}",
+            bytes(e.disk_bytes),
+            out_dir.display(),
+            bytes(free)
+        )));
+    }
+    if e.disk_bytes > WARN_DISK_BYTES {
+        eprintln!(
+            "warning: this run will write about {} ({largest}); to write less, change {change}",
+            bytes(e.disk_bytes)
+        );
+    }
+    if !args.quiet {
+        eprintln!(
+            "estimates: peak memory {:.0} MiB, disk {} ({largest})",
+            e.memory_bytes as f64 / f64::from(1 << 20),
+            bytes(e.disk_bytes)
+        );
+    }
+    Ok(())
 }
 
 /// A manifest or checkpoint problem is bad input (exit 2); a folder that

@@ -41,8 +41,9 @@ pub fn validate(args: &ValidateArgs) -> anyhow::Result<()> {
     out!("  leaves {}, grid sizes {:?}", c.leaves, c.grid_sizes);
     out!("  mesh vertices {}, facets {}", c.vertices, c.facets);
     out!(
-        "  memory estimate {:.1} MiB",
-        c.memory_estimate_bytes as f64 / f64::from(1 << 20)
+        "  estimates for `run` with the scene's defaults: peak memory {:.1} MiB, disk {}",
+        c.memory_estimate_bytes as f64 / f64::from(1 << 20),
+        crate::output::bytes(c.disk_estimate_bytes)
     );
     match &world.sag_free {
         Some(r) => out!(

@@ -6,6 +6,7 @@
 //! for other tools: `anim.glb` and `anim.usda` with its `textures/`.
 
 pub mod checkpoint;
+pub mod estimate;
 pub mod folder;
 pub mod plot;
 

@@ -181,8 +181,12 @@ pub struct WorldCounts {
     pub facets: usize,
     /// Leaf texture resolutions, one per leaf kind.
     pub grid_sizes: Vec<usize>,
-    /// Estimated peak memory, bytes.
+    /// Estimated peak memory of `rainbough run` with the scene's
+    /// defaults, bytes ([`crate::run::estimate`]).
     pub memory_estimate_bytes: u64,
+    /// Estimated bytes that run writes.
+    #[serde(default)]
+    pub disk_estimate_bytes: u64,
 }
 
 /// A scene ready to simulate.
@@ -268,7 +272,7 @@ impl World {
             .iter()
             .map(|l| self.templates[l.template].mesh.triangle_count())
             .sum();
-        WorldCounts {
+        let mut counts = WorldCounts {
             rods: self.rods.rods().len(),
             petioles: self.leaves.len(),
             rings: self.rods.ring_count(),
@@ -279,8 +283,13 @@ impl World {
             vertices: self.bark.vertex_count() + self.foliage.vertex_count() + leaf_v,
             facets: self.bark.triangle_count() + self.foliage.triangle_count() + leaf_f,
             grid_sizes: self.templates.iter().map(|t| t.params.resolution).collect(),
-            memory_estimate_bytes: self.scene.memory_estimate(),
-        }
+            memory_estimate_bytes: 0,
+            disk_estimate_bytes: 0,
+        };
+        let e = crate::run::estimate::default_run(self, &counts);
+        counts.memory_estimate_bytes = e.memory_bytes;
+        counts.disk_estimate_bytes = e.disk_bytes;
+        counts
     }
 
     /// The bark and file foliage, deformed to the current pose.
