@@ -181,6 +181,12 @@ const SCENES: &[(&str, &str)] = &[
         "unknown field `peak_rain_rat_mm_h`",
     ),
     ("this is not toml", "key with no value"),
+    // A mesh in metres read as millimetres: the failure that follows says
+    // the branch's size and the unit it was read in.
+    (
+        "[branch.source.mesh]\nfile = \"apart.obj\"\n[branch.source.mesh.import]\nunit = \"mm\"\npieces = \"largest\"",
+        "across read in mm (branch.source.mesh.import.unit",
+    ),
 ];
 
 /// A stem, and a second one 20 cm away that touches nothing (y up).

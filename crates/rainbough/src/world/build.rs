@@ -65,7 +65,33 @@ impl World {
         scene.validate(origin)?;
         let model = scene.resolved_model();
         let params = WorldParams::resolve(scene, &model);
-        let mut branch = build_skeleton(scene, &model, origin)?;
+        let branch = build_skeleton(scene, &model, origin)?;
+        // A mesh read in the wrong unit is 100 or 1000 times too large or
+        // too small: whatever fails next (its rest state, the rain over
+        // it) says so.
+        let hint = branch
+            .mesh_bark
+            .as_ref()
+            .and_then(|bark| unit_hint(scene, &bark.positions));
+        let mut world =
+            Self::build_on(scene, origin, model, params, branch).map_err(|e| match &hint {
+                Some(h) => WorldError::Hinted {
+                    error: Box::new(e),
+                    hint: h.clone(),
+                },
+                None => e,
+            })?;
+        world.warnings.extend(hint);
+        Ok(world)
+    }
+
+    fn build_on(
+        scene: &Scene,
+        origin: &str,
+        model: crate::scene::ResolvedModel,
+        params: WorldParams,
+        mut branch: Branch,
+    ) -> Result<Self, WorldError> {
         let mut warnings = std::mem::take(&mut branch.warnings);
         let bark = build_bark(scene, &mut branch)?;
         let petiole_rods: Vec<RodId> = branch
@@ -132,6 +158,35 @@ impl World {
             timings: StageTimings::default(),
         })
     }
+}
+
+/// Sizes outside which a branch read from a mesh is probably in the wrong
+/// unit, m: a twig is a few centimetres, a whole tree tens of metres.
+const PLAUSIBLE_SIZE: (f64, f64) = (0.03, 60.0);
+
+/// For a branch from a mesh file whose size is implausible, what its size
+/// is under the unit given and what to check.
+fn unit_hint(scene: &Scene, points: &[glam::DVec3]) -> Option<String> {
+    let crate::scene::BranchSource::Mesh(mesh) = &scene.branch.source else {
+        return None;
+    };
+    let (lo, hi) = points.iter().fold(
+        (
+            glam::DVec3::splat(f64::INFINITY),
+            glam::DVec3::splat(f64::NEG_INFINITY),
+        ),
+        |(lo, hi), p| (lo.min(*p), hi.max(*p)),
+    );
+    let size = (hi - lo).max_element();
+    if !size.is_finite() || (PLAUSIBLE_SIZE.0..=PLAUSIBLE_SIZE.1).contains(&size) {
+        return None;
+    }
+    let unit = crate::names::Named::name(mesh.import.unit);
+    Some(format!(
+        "the branch of {} is {size:.3e} m across read in {unit} (branch.source.mesh.import.unit, \
+         or --unit); if the file is in another unit (m, cm, mm), give that one",
+        mesh.file.display()
+    ))
 }
 
 /// The branch skeleton (grown, or extracted from the mesh file), its

@@ -69,6 +69,15 @@ pub enum WorldError {
         /// Cause.
         reason: String,
     },
+    /// A failure of a scene whose mesh looks like it was read in the wrong
+    /// unit, with that hint.
+    #[error("{error}; {hint}")]
+    Hinted {
+        /// The failure.
+        error: Box<WorldError>,
+        /// What looks wrong.
+        hint: String,
+    },
     /// The integrator cannot step this system at the scene's step.
     #[error("{origin}: model.integrator = \"{integrator}\": {reason}")]
     Integrator {
@@ -86,6 +95,9 @@ impl WorldError {
     /// simulation.
     #[must_use]
     pub fn is_bad_input(&self) -> bool {
+        if let Self::Hinted { error, .. } = self {
+            return error.is_bad_input();
+        }
         !matches!(
             self,
             Self::Rod(RodError::Unstable { .. })
