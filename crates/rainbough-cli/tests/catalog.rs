@@ -181,6 +181,12 @@ const SCENES: &[(&str, &str)] = &[
         "unknown field `peak_rain_rat_mm_h`",
     ),
     ("this is not toml", "key with no value"),
+    // Too weak to carry itself from an unloaded start: found by validate,
+    // not 0.2 s into the run.
+    (
+        "[simulation]\nstart = \"rest\"\n[wood]\nyoungs_modulus = 1e4",
+        "too weak to carry its own weight from an unloaded start",
+    ),
     // A mesh in metres read as millimetres: the failure that follows says
     // the branch's size and the unit it was read in.
     (

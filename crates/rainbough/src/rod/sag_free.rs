@@ -38,6 +38,52 @@ pub struct SagFreeReport {
 }
 
 impl RodSystem {
+    /// For a start unloaded (`simulation.start = "rest"`): refuses a
+    /// structure that its own weight would stretch past the spring limit:
+    /// the largest spring strain of the linear static sag `K u = F`
+    /// against [`RodParams::max_strain`](super::RodParams::max_strain). (A
+    /// load switched on at t = 0 swings an undamped structure out to twice
+    /// its static sag; damping and the stiffening of large deflections
+    /// keep real branches below that, so the static sag is the test.)
+    pub fn check_rest_start(&mut self) -> Result<(), RodError> {
+        let gravity = self.params.gravity;
+        let loads: Vec<DVec3> = (0..self.positions.len())
+            .map(|i| {
+                if self.inv_masses[i] == 0.0 {
+                    DVec3::ZERO
+                } else {
+                    self.masses[i] * gravity
+                }
+            })
+            .collect();
+        if loads.iter().all(|f| *f == DVec3::ZERO) {
+            return Ok(());
+        }
+        let Some(u) = self.static_displacement(&loads) else {
+            // Not held rigidly: the step says what happens.
+            return Ok(());
+        };
+        let (mut worst, mut rod) = (0.0f64, 0);
+        for s in 0..self.springs.rest_length.len() {
+            let (a, b) = (self.springs.a[s] as usize, self.springs.b[s] as usize);
+            let d = self.positions[b] - self.positions[a];
+            let strain = ((d / d.length()).dot(u[b] - u[a]) / self.springs.rest_length[s]).abs();
+            if strain > worst {
+                (worst, rod) = (strain, self.spring_rod[s].0);
+            }
+        }
+        if worst > self.params.max_strain {
+            return Err(RodError::Skeleton(format!(
+                "rod {rod} is too weak to carry its own weight from an unloaded start: its static sag \
+                 would stretch a spring by {:.0} % (limit {:.0} %); make it stiffer or thicker, or \
+                 lighten what it carries",
+                worst * 100.0,
+                self.params.max_strain * 100.0
+            )));
+        }
+        Ok(())
+    }
+
     /// Sets the springs' rest lengths so that the current (modelled)
     /// geometry is in static equilibrium under gravity and the masses the
     /// nodes carry (see the module docs). Call once, after every rod,

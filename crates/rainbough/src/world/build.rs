@@ -106,11 +106,22 @@ impl World {
             StartState::SagFree => Some(rods.make_sag_free().map_err(|e| match e {
                 RodError::Skeleton(reason) => WorldError::RestState {
                     origin: origin.to_string(),
+                    start: "sag-free",
                     reason,
                 },
                 other => WorldError::Rod(other),
             })?),
-            StartState::Rest => None,
+            StartState::Rest => {
+                rods.check_rest_start().map_err(|e| match e {
+                    RodError::Skeleton(reason) => WorldError::RestState {
+                        origin: origin.to_string(),
+                        start: "rest",
+                        reason,
+                    },
+                    other => WorldError::Rod(other),
+                })?;
+                None
+            }
         };
         refuse_explicit_overload(&mut rods, &params, origin)?;
         let collision = build_collider(&rods, &bark, &templates, &leaves);

@@ -61,11 +61,14 @@ pub enum WorldError {
     /// Building or stepping the rods failed.
     #[error(transparent)]
     Rod(#[from] RodError),
-    /// The sag-free rest state cannot be had.
-    #[error("{origin}: simulation.start = \"sag-free\": {reason}")]
+    /// The start state cannot be had: no sag-free rest state, or a branch
+    /// too weak to start unloaded.
+    #[error("{origin}: simulation.start = \"{start}\": {reason}")]
     RestState {
         /// Scene.
         origin: String,
+        /// `simulation.start`.
+        start: &'static str,
         /// Cause.
         reason: String,
     },
