@@ -277,3 +277,26 @@ fn damaged_or_foreign_runs_are_not_resumed() {
     );
     std::fs::remove_dir_all(&out).unwrap();
 }
+
+#[test]
+fn a_failed_run_says_so_and_is_not_resumed() {
+    // A 5 N s poke on a 1 g leaf tears its petiole apart at t = 0.3 s.
+    let dir = temp_dir("failed");
+    std::fs::write(
+        dir.join("poke.toml"),
+        "[simulation]\nduration = 1\npokes = [{ time = 0.3, leaf = 0, impulse = [0.0, 0.0, 5.0] }]\n",
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let o = common::rainbough_in(&["run", "poke.toml", "--out", "out", "--quiet"], &dir);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let summary = json(&out.join("summary.json"));
+    assert_eq!(summary["status"], "failed");
+    assert!(summary["error"].as_str().unwrap().contains("unstable"));
+    assert_eq!(json(&out.join("run.json"))["status"], "failed");
+    refused(
+        &rainbough(&["resume", out.to_str().unwrap()]),
+        &["failed", "would fail again"],
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
