@@ -111,6 +111,10 @@ pub struct RunArgs {
     pub render: RenderArg,
     #[command(flatten)]
     pub pictures: PictureArgs,
+    /// With --render povray: write the POV-Ray scenes into pov/ and stop
+    /// there, for `rainbough render OUT [--shard K/N]` on other machines.
+    #[arg(long)]
+    pub export_only: bool,
     /// No progress bar.
     #[arg(long, short)]
     pub quiet: bool,
@@ -198,6 +202,11 @@ pub struct RenderArgs {
     /// Frames per second of the video [default: 30].
     #[arg(long, default_value_t = 30.0)]
     pub fps: f64,
+    /// Render only the K-th of N shares of the frames (K from 1 to N), for
+    /// N workers sharing the folder; whichever finds every frame there
+    /// makes the video.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<rainbough::render::Shard>,
     #[command(flatten)]
     pub pictures: PictureArgs,
     /// No progress bar.

@@ -166,3 +166,204 @@ fn the_preview_renderer_draws_every_frame_and_ffmpeg_makes_the_video() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// POV-Ray itself does not render a scene to the same bytes twice: two
+/// renders of one frame, even on one thread (`+WT1`), differ in a few
+/// pixels by a few levels (seen here: up to 6 of 255, in 0.01 % of the
+/// pixels). Frames of shards are held to that spread with a margin: no
+/// channel off by more than 16 levels, no more than 0.5 % of the pixels
+/// off at all.
+const POVRAY_SPREAD: (u8, f64) = (16, 0.005);
+
+/// The frames whose pixels differ between two renders by more than
+/// POV-Ray's own spread, with the largest difference of a channel and the
+/// share of pixels that differ; the largest of each, over all frames.
+fn differing(a: &[(String, Vec<u8>)], b: &[(String, Vec<u8>)]) -> Vec<(String, u8, f64)> {
+    assert_eq!(
+        a.iter().map(|f| &f.0).collect::<Vec<_>>(),
+        b.iter().map(|f| &f.0).collect::<Vec<_>>(),
+        "the same frames"
+    );
+    let mut worst = (0u8, 0.0f64);
+    let out = a
+        .iter()
+        .zip(b)
+        .filter_map(|(x, y)| {
+            let d =
+                x.1.iter()
+                    .zip(&y.1)
+                    .map(|(p, q)| p.abs_diff(*q))
+                    .max()
+                    .unwrap_or(255);
+            let off =
+                x.1.chunks(3)
+                    .zip(y.1.chunks(3))
+                    .filter(|(p, q)| p != q)
+                    .count() as f64
+                    / (x.1.len() / 3).max(1) as f64;
+            worst = (worst.0.max(d), worst.1.max(off));
+            (x.1.len() != y.1.len() || d > POVRAY_SPREAD.0 || off > POVRAY_SPREAD.1)
+                .then(|| (x.0.clone(), d, off))
+        })
+        .collect();
+    eprintln!(
+        "largest difference {} levels, {:.2} % of pixels",
+        worst.0,
+        worst.1 * 100.0
+    );
+    out
+}
+
+/// The decoded pixels of every frame in `dir/frames/`, by name.
+fn frame_pixels(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut out: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir.join("frames"))
+        .unwrap()
+        .flatten()
+        .filter(|e| e.file_name().to_string_lossy().ends_with(".png"))
+        .map(|e| {
+            let img = image::open(e.path()).unwrap().to_rgb8();
+            (e.file_name().to_string_lossy().into_owned(), img.into_raw())
+        })
+        .collect();
+    out.sort();
+    out
+}
+
+fn copy_dir(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for e in std::fs::read_dir(from).unwrap().flatten() {
+        let t = to.join(e.file_name());
+        if e.path().is_dir() {
+            copy_dir(&e.path(), &t);
+        } else {
+            std::fs::copy(e.path(), t).unwrap();
+        }
+    }
+}
+
+#[test]
+fn render_shards_make_the_same_frames_as_one_render() {
+    if !(have("povray") && have("ffmpeg")) {
+        return;
+    }
+    let base = temp_path("shards");
+    let scenes = base.join("scenes");
+    let o = rainbough(&[
+        "run",
+        "--duration",
+        "0.2",
+        "--render",
+        "povray",
+        "--export-only",
+        "--quiet",
+        "--out",
+        scenes.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(rainbough::render::pov_scenes(&scenes).len(), 7);
+    assert!(
+        !scenes.join("frames/frame_00000.png").exists(),
+        "not rendered"
+    );
+    let size = [
+        "--width", "160", "--height", "120", "--jobs", "1", "--quiet",
+    ];
+    let render = |dir: &Path, extra: &[&str]| {
+        let mut args = vec!["render", dir.to_str().unwrap()];
+        args.extend_from_slice(&size);
+        args.extend_from_slice(extra);
+        Command::new(env!("CARGO_BIN_EXE_rainbough"))
+            .args(&args)
+            .spawn()
+            .unwrap()
+    };
+    // One render.
+    let one = base.join("one");
+    copy_dir(&scenes, &one);
+    assert!(render(&one, &[]).wait().unwrap().success());
+    // Two shards at once, as two workers on a shared folder would: the
+    // one that finishes last finds every frame and makes the video.
+    let two = base.join("two");
+    copy_dir(&scenes, &two);
+    let (mut a, mut b) = (
+        render(&two, &["--shard", "1/2"]),
+        render(&two, &["--shard", "2/2"]),
+    );
+    assert!(a.wait().unwrap().success() && b.wait().unwrap().success());
+    assert!(
+        two.join("rain.mp4").exists(),
+        "the last shard made the video"
+    );
+    let (p1, p2) = (frame_pixels(&one), frame_pixels(&two));
+    assert_eq!(p1.len(), 7);
+    let d = differing(&p1, &p2);
+    assert!(
+        d.is_empty(),
+        "shards render other pixels than one render: {d:?}"
+    );
+    // One shard only; `render` without --shard fills in the rest.
+    let half = base.join("half");
+    copy_dir(&scenes, &half);
+    assert!(render(&half, &["--shard", "1/2"]).wait().unwrap().success());
+    assert_eq!(frame_pixels(&half).len(), 4, "frames 0, 2, 4, 6");
+    assert!(
+        !half.join("rain.mp4").exists(),
+        "no video before every frame"
+    );
+    let o = Command::new(env!("CARGO_BIN_EXE_rainbough"))
+        .args([
+            "render",
+            half.to_str().unwrap(),
+            "--width",
+            "160",
+            "--height",
+            "120",
+        ])
+        .output()
+        .unwrap();
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{e}");
+    assert!(
+        e.contains("3 frames rendered") && e.contains("4 already there"),
+        "{e}"
+    );
+    let d = differing(&frame_pixels(&half), &p1);
+    assert!(d.is_empty(), "{d:?}");
+    let manifest: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(half.join("run.json")).unwrap()).unwrap();
+    let listed = manifest["files"].as_array().unwrap();
+    assert!(listed.iter().any(|f| f == "frames/frame_00006.png"));
+    assert!(listed.iter().any(|f| f == "rain.mp4"));
+    // GNU parallel over three shards, as `parallel` over ssh would on a
+    // cluster.
+    if common::have_tool("parallel", "--version", "parallel") {
+        let par = base.join("parallel");
+        copy_dir(&scenes, &par);
+        let o = Command::new("parallel")
+            .args([
+                "--halt",
+                "now,fail=1",
+                env!("CARGO_BIN_EXE_rainbough"),
+                "render",
+            ])
+            .arg(&par)
+            .args(["--shard", "{}/3"])
+            .args(size)
+            .args([":::", "1", "2", "3"])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let d = differing(&frame_pixels(&par), &p1);
+        assert!(d.is_empty(), "{d:?}");
+        assert!(par.join("rain.mp4").exists());
+    }
+    std::fs::remove_dir_all(&base).unwrap();
+}
+
+#[test]
+fn bad_shards_are_refused() {
+    for bad in ["0/2", "3/2", "1", "a/b", "1/0"] {
+        let o = rainbough(&["render", "nowhere", "--shard", bad]);
+        common::refused(&o, &["--shard", "K/N"]);
+    }
+}

@@ -120,16 +120,15 @@ pub fn run<'py>(
                     .map_err(io)?;
             }
             let jobs = std::thread::available_parallelism().map_or(1, usize::from);
-            let report = rainbough::render::render_frames(
-                &out,
+            let options = rainbough::render::PovrayOptions {
                 jobs,
-                size.0,
-                size.1,
-                Quality::Draft,
-                |_, _| {},
-                &|| false,
-            )
-            .map_err(tool)?;
+                width: size.0,
+                height: size.1,
+                quality: Quality::Draft,
+                shard: None,
+            };
+            let report = rainbough::render::render_frames(&out, options, |_, _| {}, &|| false)
+                .map_err(tool)?;
             first = report.first_frame;
         }
         if video && ffmpeg && (preview || pov) {

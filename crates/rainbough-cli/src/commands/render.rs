@@ -4,7 +4,7 @@ use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use anyhow::Context as _;
-use rainbough::render::tools;
+use rainbough::render::{PovrayOptions, Shard, tools};
 use rainbough::run::folder::{OutputFolder, RunStatus, read_manifest};
 use rainbough::scene::CameraSection;
 
@@ -59,10 +59,22 @@ pub fn render(args: &RenderArgs) -> anyhow::Result<()> {
         }
     }
     let stop = super::run::stop_on_signals()?;
-    let result = render_and_video(&args.out, &args.pictures, size, args.fps, args.quiet, &stop);
+    let result = render_and_video(
+        &args.out,
+        &args.pictures,
+        size,
+        args.fps,
+        args.quiet,
+        &stop,
+        args.shard,
+    );
     if let Some(folder) = &mut folder {
-        folder.save()?;
-        folder.close()?;
+        if args.shard.is_some() {
+            // Other shards share the folder: list, do not tidy.
+            folder.save()?;
+        } else {
+            folder.close()?;
+        }
     }
     result
 }
@@ -75,6 +87,7 @@ pub fn render_and_video(
     fps: f64,
     quiet: bool,
     stop: &AtomicBool,
+    shard: Option<Shard>,
 ) -> anyhow::Result<()> {
     check_size(size)?;
     let (width, height) = size;
@@ -86,12 +99,16 @@ pub fn render_and_video(
         quiet,
     );
     let stopped = || stop.load(Ordering::SeqCst);
-    let report = rainbough::render::render_frames(
-        out_dir,
+    let options = PovrayOptions {
         jobs,
         width,
         height,
         quality,
+        shard,
+    };
+    let report = rainbough::render::render_frames(
+        out_dir,
+        options,
         |d, _| bar.set_position(d as u64),
         &stopped,
     )
@@ -115,8 +132,9 @@ pub fn render_and_video(
         eprintln!("povray warning: {w}");
     }
     if !quiet {
+        let share = shard.map_or(String::new(), |s| format!("shard {s}: "));
         eprintln!(
-            "povray: {} frames rendered at {width} x {height} ({} quality, {:.2} s per frame with {jobs} jobs), {} already there; frames in {}/frames/",
+            "povray: {share}{} frames rendered at {width} x {height} ({} quality, {:.2} s per frame with {jobs} jobs), {} already there; frames in {}/frames/",
             report.rendered,
             quality.name(),
             report.seconds_per_frame,
@@ -125,6 +143,16 @@ pub fn render_and_video(
         );
     }
     if pictures.no_video {
+        return Ok(());
+    }
+    if shard.is_some() && !rainbough::render::all_frames_rendered(out_dir) {
+        if !quiet {
+            eprintln!(
+                "other shards' frames are still to come: the shard that finishes last (or \
+                 `rainbough render {}`) makes the video",
+                out_dir.display()
+            );
+        }
         return Ok(());
     }
     make_video(out_dir, report.first_frame.unwrap_or(0), fps, quiet)

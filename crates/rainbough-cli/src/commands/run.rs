@@ -63,6 +63,11 @@ pub fn stop_on_signals() -> anyhow::Result<Arc<AtomicBool>> {
 }
 
 pub fn run(args: &RunArgs) -> anyhow::Result<()> {
+    if args.export_only && args.render != RenderArg::Povray {
+        return Err(bad_input(
+            "--export-only writes POV-Ray scenes without rendering them: give --render povray",
+        ));
+    }
     let stop = stop_on_signals()?;
     set_threads(args.threads)?;
     let (mut scene, origin) = load_scene(&args.scene)?;
@@ -261,7 +266,7 @@ fn go(
             );
         }
     }
-    let after = afterwards(&mut folder, args, &scene, size, drawn, stop);
+    let after = afterwards(&mut folder, args, &scene, size, drawn, summary.frames, stop);
     match &after {
         Ok(()) => folder.finish(RunStatus::Complete, None),
         Err(e) => folder.finish(RunStatus::Failed, Some(format!("{e:#}"))),
@@ -279,6 +284,7 @@ fn afterwards(
     scene: &rainbough::scene::Scene,
     size: (u32, u32),
     drawn: bool,
+    frames: u64,
     stop: &AtomicBool,
 ) -> anyhow::Result<()> {
     let out_dir = folder.dir().to_path_buf();
@@ -293,19 +299,40 @@ fn afterwards(
     } else if !args.quiet {
         eprintln!("note: the plots are SVG only; PNG copies need ffmpeg (apt-get install ffmpeg)");
     }
-    let video = !args.pictures.no_video;
+    let video = !args.pictures.no_video && !args.export_only;
     if video {
         folder.will_write("rain.mp4")?;
         folder.will_write("rain.gif")?;
     }
     let frame_rate = scene.simulation.frame_rate;
     match render {
+        RenderArg::Povray if args.export_only => {
+            if !args.quiet {
+                eprintln!(
+                    "wrote {} POV-Ray scenes into {}/pov/; render them with `rainbough render {}`, \
+                     or split over N workers with `rainbough render {} --shard K/N`",
+                    frames + 1,
+                    out_dir.display(),
+                    out_dir.display(),
+                    out_dir.display()
+                );
+            }
+            Ok(())
+        }
         RenderArg::Povray => {
             for (n, _) in rainbough::render::pov_scenes(&out_dir) {
                 folder.will_write(&format!("frames/frame_{n:05}.png"))?;
             }
             folder.save()?;
-            render_and_video(&out_dir, &args.pictures, size, frame_rate, args.quiet, stop)
+            render_and_video(
+                &out_dir,
+                &args.pictures,
+                size,
+                frame_rate,
+                args.quiet,
+                stop,
+                None,
+            )
         }
         RenderArg::Preview | RenderArg::Gpu if drawn && video => {
             make_video(&out_dir, 0, frame_rate, args.quiet)

@@ -86,6 +86,16 @@ pub fn have(program: &str) -> bool {
     found
 }
 
+/// Whether `program` runs (`program version_flag`); [`missing`], naming
+/// the Debian `package`, when not.
+pub fn have_tool(program: &str, version_flag: &str, package: &str) -> bool {
+    let found = Command::new(program).arg(version_flag).output().is_ok();
+    if !found {
+        missing(&format!("{program} (apt-get install {package})"));
+    }
+    found
+}
+
 /// A script of `tests/support/`.
 pub fn support(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))

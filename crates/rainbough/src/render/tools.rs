@@ -248,7 +248,9 @@ pub fn video(out_dir: &Path, first: u64, fps: f64) -> Result<Vec<PathBuf>, ToolE
     let pattern = pattern.display().to_string();
     let mut made = Vec::new();
     let mp4 = out_dir.join("rain.mp4");
-    let tmp = out_dir.join(".rain.tmp.mp4");
+    // Several render shards may make the video at once: each its own
+    // temporary file.
+    let tmp = out_dir.join(format!(".rain.{}.tmp.mp4", std::process::id()));
     let common = |extra: &[&str], to: &Path| -> Vec<String> {
         let mut a: Vec<String> = ["-y", "-loglevel", "error", "-framerate"]
             .iter()
@@ -282,7 +284,7 @@ pub fn video(out_dir: &Path, first: u64, fps: f64) -> Result<Vec<PathBuf>, ToolE
     move_file(&tmp, &mp4)?;
     made.push(mp4);
     let gif = out_dir.join("rain.gif");
-    let tmp = out_dir.join(".rain.tmp.gif");
+    let tmp = out_dir.join(format!(".rain.{}.tmp.gif", std::process::id()));
     ffmpeg(
         &common(
             &[

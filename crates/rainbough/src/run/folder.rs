@@ -321,19 +321,18 @@ impl OutputFolder {
     pub fn finish(&mut self, status: RunStatus, error: Option<String>) -> Result<(), FolderError> {
         self.manifest.status = status;
         self.manifest.error = error;
+        // Planned files that never came (no ffmpeg, a stopped render).
+        self.files.retain(|n| self.dir.join(n).exists());
         self.save()?;
         self.journal = None;
         remove_if_there(&self.dir.join(JOURNAL_FILE))
     }
 
-    /// Writes the manifest as it stands (the journal stays).
+    /// Writes the manifest as it stands, every file noted so far listed
+    /// (the journal stays). Several processes sharing the folder (render
+    /// shards) each list the same files, so the last to save loses none.
     pub fn save(&mut self) -> Result<(), FolderError> {
-        self.manifest.files = self
-            .files
-            .iter()
-            .filter(|n| self.dir.join(n).exists())
-            .cloned()
-            .collect();
+        self.manifest.files = self.files.iter().cloned().collect();
         let json = serde_json::to_string_pretty(&self.manifest).expect("manifests serialise");
         write_atomic(&self.dir.join(MANIFEST_FILE), json.as_bytes())?;
         Ok(())
