@@ -16,6 +16,7 @@ fn scenes_lists_the_builtins() {
     for name in [
         "default",
         "single-leaf",
+        "closeup",
         "table1-1",
         "table1-2",
         "table1-3",

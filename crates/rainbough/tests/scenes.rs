@@ -94,7 +94,7 @@ fn builtin_scenes_have_their_counts() {
         let c = world.counts();
         match *name {
             "default" => assert!((5..=8).contains(&c.leaves), "{c:?}"),
-            "single-leaf" => assert_eq!(c.leaves, 1),
+            "single-leaf" | "closeup" => assert_eq!(c.leaves, 1),
             "tree" => assert!(c.leaves >= 1000, "{c:?}"),
             _ => {
                 let (_, v, f, l) = TABLE1_COUNTS
@@ -112,6 +112,56 @@ fn builtin_scenes_have_their_counts() {
         assert_eq!(c.petioles, c.leaves);
         assert!(c.nodes > 3 * c.rings, "{name}: leaf nodes missing");
     }
+}
+
+#[test]
+fn the_closeup_shows_the_water_within_its_first_seconds() {
+    // What the close-up is for: from about 12 cm, water landing, running,
+    // merging and hanging at the edge, and wet traces, in its 4 s.
+    let scene = builtin("closeup").unwrap();
+    let mut world = World::build(&scene, "closeup").unwrap();
+    let apex = world.leaf_apices()[0];
+    let eye = DVec3::from_array(scene.camera.position.unwrap());
+    let distance = (eye - apex).length();
+    assert!(
+        (0.08..=0.2).contains(&distance),
+        "camera {distance:.3} m from the tip"
+    );
+    let mut on_leaf_at_2s = 0;
+    let mut hanging_seen = false;
+    while world.frame < world.frame_count() {
+        world.step_frame().unwrap();
+        let w = world.leaves.water(rainbough::world::LeafId(0));
+        hanging_seen |= w
+            .drops
+            .iter()
+            .any(|d| d.state == rainbough::water::DropState::Hanging);
+        if world.frame == 60 {
+            on_leaf_at_2s = w.drops.len();
+        }
+    }
+    let w = world.leaves.water(rainbough::world::LeafId(0));
+    let e = world.events;
+    eprintln!(
+        "closeup: {on_leaf_at_2s} drops on the leaf at 2 s, {} at 4 s; {} landed, {} merges, {} drips; \
+         largest hanging {:.1} mg; {} wet cells",
+        w.drops.len(),
+        e.landed,
+        e.merges,
+        e.drips,
+        world.largest_hanging_mass * 1e6,
+        w.traced_cells()
+    );
+    assert!(
+        on_leaf_at_2s >= 10,
+        "{on_leaf_at_2s} drops on the leaf at 2 s"
+    );
+    assert!(e.merges >= 1, "drops merge");
+    assert!(
+        hanging_seen && world.largest_hanging_mass > 0.0,
+        "a drop hangs"
+    );
+    assert!(w.traced_cells() > 500, "wet traces");
 }
 
 #[test]

@@ -17,6 +17,10 @@ pub const BUILTIN: &[(&str, &str)] = &[
         "one leaf on one petiole on a short stiff twig, for experiments",
     ),
     (
+        "closeup",
+        "one leaf filling the frame from 15 cm in a heavy shower: drops, tails, merges, a hanging drop, wet darkening",
+    ),
+    (
         "table1-1",
         "the paper's scene 1: 3409 vertices, 4500 facets, 5 leaves (paper preset)",
     ),
@@ -41,6 +45,46 @@ pub const TABLE1_COUNTS: [(&str, usize, usize, usize); 3] = [
     ("table1-3", 2626, 3533, 6),
 ];
 
+/// The close-up: the single leaf (blade from x = 5.9 to 13 cm, hanging
+/// to z = -4.3 cm at its tip) seen from 15 cm, a little above and to the
+/// side, in a shower that peaks early, with drops of 2 to 3.6 mm placed
+/// over the blade in the first second and a half so that water is on the
+/// leaf, running to the tip and hanging there within the first seconds.
+fn closeup(scene: &mut Scene) {
+    scene.simulation.duration = 4.0;
+    scene.camera.position = Some([0.062, -0.098, 0.042]);
+    scene.camera.look_at = Some([0.095, 0.0, -0.022]);
+    scene.camera.fov_deg = 42.0;
+    let rain = &mut scene.rain;
+    rain.peak_rain_rate_mm_h = 80.0;
+    rain.peak_time = 2.0;
+    rain.spread = 2.0;
+    rain.height = 0.15;
+    // (time s, x, y m, diameter mm): over the blade, near the vein and on
+    // both halves, the later ones nearer the tip.
+    let placed: [(f64, f64, f64, f64); 10] = [
+        (0.05, 0.078, 0.004, 3.2),
+        (0.20, 0.092, -0.008, 2.6),
+        (0.35, 0.085, 0.010, 2.2),
+        (0.50, 0.104, 0.002, 3.6),
+        (0.65, 0.070, -0.006, 2.4),
+        (0.80, 0.112, -0.004, 3.0),
+        (0.95, 0.097, 0.007, 2.0),
+        (1.10, 0.118, 0.001, 3.4),
+        (1.30, 0.088, -0.002, 2.8),
+        (1.50, 0.108, 0.006, 3.2),
+    ];
+    rain.drops = placed
+        .iter()
+        .map(|&(time, x, y, d)| crate::rain::ScriptedDrop {
+            time,
+            position: [x, y, 0.03],
+            velocity: None,
+            diameter_mm: d,
+        })
+        .collect();
+}
+
 /// A built-in scene by name.
 pub fn builtin(name: &str) -> Result<Scene, SceneError> {
     let mut scene = Scene {
@@ -49,7 +93,7 @@ pub fn builtin(name: &str) -> Result<Scene, SceneError> {
     };
     match name {
         "default" => {}
-        "single-leaf" => {
+        "single-leaf" | "closeup" => {
             scene.branch.source = BranchSource::Procedural(ProceduralBranch {
                 length: 0.03,
                 base_radius: 3e-3,
@@ -67,6 +111,9 @@ pub fn builtin(name: &str) -> Result<Scene, SceneError> {
                 count: 1,
                 ..LeafParams::default()
             }];
+            if name == "closeup" {
+                closeup(&mut scene);
+            }
         }
         "table1-1" | "table1-2" | "table1-3" => {
             // Tessellations found by search so that the bark tubes and the
