@@ -47,6 +47,10 @@ pub struct LeafTextures {
     pub alpha: Vec<u8>,
     /// Tangent-space normal map, RGB = (n + 1) / 2.
     pub normal: RgbaImage,
+    /// The relief the generated normal map was made from, as grey (255
+    /// the highest; the veins are grooves), for renderers that bump by
+    /// height (POV-Ray); flat grey with a normal map from a file.
+    relief: image::GrayImage,
 }
 
 /// Alpha above this is inside the outline.
@@ -182,6 +186,13 @@ impl LeafTextures {
                 img
             }
         };
+        let relief = match normal {
+            Some(_) => image::GrayImage::from_pixel(n as u32, n as u32, image::Luma([128])),
+            None => image::GrayImage::from_fn(n as u32, n as u32, |i, j| {
+                // height is -1 on a vein's centre line to 0 away from it.
+                image::Luma([(255.0 * (1.0 + height[j as usize * n + i as usize])).round() as u8])
+            }),
+        };
         let normal_img = match normal {
             Some(img) => img,
             None => {
@@ -206,7 +217,14 @@ impl LeafTextures {
             wet: wet_img,
             alpha,
             normal: normal_img,
+            relief,
         })
+    }
+
+    /// The relief of the leaf's surface (see the field).
+    #[must_use]
+    pub fn relief(&self) -> &image::GrayImage {
+        &self.relief
     }
 
     /// Texels a side.

@@ -2,10 +2,20 @@
 //! bark as a `mesh2` with normals and UVs, each leaf as a `mesh2` with its
 //! texture of that frame (dry and wet layers blended by the wetness, the
 //! outline as the image's alpha), the water on each leaf as fine caps of
-//! its drops and tails, hanging drops, and the falling rain as thin streak
-//! cylinders. Water is a clear dielectric (ior 1.33, Fresnel reflection);
-//! the `final` quality adds photons with a spacing below the smallest drop
-//! radius, so caustics show.
+//! its drops and tails, hanging drops, and the falling rain as faint
+//! tapered streaks.
+//!
+//! The look: a late-afternoon sky (bright horizon, blue zenith, a glow
+//! toward the first light) for the water to reflect, mottled ground well
+//! below the branch; water a clear dielectric (ior 1.33, Fresnel
+//! reflection) whose caps sit into the blade so the light they refract
+//! meets the leaf; leaves waxy, translucent from behind (back-side
+//! diffuse), bumped by the vein relief of their normal map, and glossier
+//! where water has been (a wetness mask of the frame picks a wet finish).
+//! The `final` quality adds photons with a spacing below the smallest drop
+//! radius (caustics), area lights (soft shadows), focal blur when the
+//! camera has an aperture, and anti-aliasing; `draft` renders the same
+//! scene without them.
 //!
 //! POV-Ray is left-handed with y up; rainbough is right-handed with z up:
 //! a point (x, y, z) is written <x, z, y>, which is the same place in the
@@ -15,7 +25,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use glam::{DVec2, DVec3};
-use image::{Rgba, RgbaImage};
+use image::{GrayImage, Luma, Rgba, RgbaImage};
 
 use crate::export::{ExportError, Journal, write_atomic};
 use crate::water::drop::sphere_radius;
@@ -138,13 +148,31 @@ fn cap(
             out.1.push([a, d, b]);
         }
     }
-    // Close the bottom on the leaf.
-    let centre = out.0.len() as u32;
-    out.0.push(point);
+    // A closed drop whose base sits a hair below the blade: light
+    // refracted through the cap meets the leaf inside the water, as on a
+    // real leaf (a base of water over air would reflect it back up,
+    // totally, past 49 degrees, and the drop would look silver).
+    let sunk = point - normal * CAP_SINK;
+    let first_rim = out.0.len() as u32;
     for s in 0..segments {
-        out.1.push([centre, at(rings, s + 1), at(rings, s)]);
+        let p = out.0[at(rings, s) as usize];
+        out.0.push(p - normal * CAP_SINK);
+    }
+    let rim = |s: u32| first_rim + s % segments;
+    for s in 0..segments {
+        let (a, b) = (at(rings, s), at(rings, s + 1));
+        out.1.push([a, rim(s), rim(s + 1)]);
+        out.1.push([a, rim(s + 1), b]);
+    }
+    let centre = out.0.len() as u32;
+    out.0.push(sunk);
+    for s in 0..segments {
+        out.1.push([centre, rim(s + 1), rim(s)]);
     }
 }
+
+/// How far below the blade a drop's base sits, m.
+const CAP_SINK: f64 = 3e-5;
 
 /// A sphere of `radius` at `centre` as triangles.
 fn sphere(centre: DVec3, radius: f64, out: &mut (Vec<DVec3>, Vec<[u32; 3]>)) {
@@ -190,8 +218,20 @@ pub fn camera_pose(world: &World) -> (DVec3, DVec3, f64) {
 
 fn camera(world: &World) -> String {
     let (position, look, fov) = camera_pose(world);
+    let cam = &world.scene.camera;
+    // Focal blur in the final quality only: it costs samples.
+    let blur = if cam.aperture > 0.0 {
+        let focus = cam.focus.map_or(look, DVec3::from_array);
+        format!(
+            " #if (Final) aperture {:.6} blur_samples 24 focal_point {} confidence 0.95 variance 1/256 #end",
+            cam.aperture,
+            pv(focus)
+        )
+    } else {
+        String::new()
+    };
     format!(
-        "camera {{ perspective location {} look_at {} right x*image_width/image_height up y sky <0,1,0> angle {:.4} }}\n",
+        "camera {{ perspective location {} look_at {} right x*image_width/image_height up y sky <0,1,0> angle {:.4}{blur} }}\n",
         pv(position),
         pv(look),
         fov
@@ -249,7 +289,7 @@ pub fn write_frame(
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "// rainbough frame {frame} at t = {now:.6} s\n#version 3.7;\n#ifndef (Photons) #declare Photons = 0; #end"
+        "// rainbough frame {frame} at t = {now:.6} s\n#version 3.7;\n#ifndef (Photons) #declare Photons = 0; #end\n#ifndef (Final) #declare Final = 0; #end"
     );
     // Photons: spacing below the smallest drop radius on the leaves.
     let smallest = world
@@ -269,23 +309,46 @@ pub fn write_frame(
         "global_settings {{ assumed_gamma 1.0 max_trace_level 12 #if (Photons) photons {{ spacing {spacing:.6} autostop 0 jitter 0.4 }} #end }}"
     );
     s.push_str(&camera(world));
+    let (lo, hi) = world.rest_bounds();
+    let size = (hi - lo).length().max(0.05);
     for l in &world.scene.lights {
         let c = l.colour;
+        let at = DVec3::from_array(l.position);
+        // Final quality: an area light, a tenth of its distance across,
+        // for the soft shadows of an overcast sun.
+        let across = 0.1 * at.distance(0.5 * (lo + hi));
         let _ = writeln!(
             s,
-            "light_source {{ {} color rgb <{:.4},{:.4},{:.4}> #if (Photons) photons {{ refraction on reflection on }} #end }}",
-            pv(DVec3::from_array(l.position)),
+            "light_source {{ {} color rgb <{:.4},{:.4},{:.4}> #if (Final) area_light <{across:.5},0,0>, <0,0,{across:.5}>, 5, 5 adaptive 1 jitter circular orient #end #if (Photons) photons {{ refraction on reflection on }} #end }}",
+            pv(at),
             c[0],
             c[1],
             c[2],
         );
     }
-    s.push_str("sky_sphere { pigment { gradient y color_map { [0 color rgb <0.55,0.6,0.66>] [1 color rgb <0.2,0.27,0.36>] } } }\n");
-    let (lo, _) = world.rest_bounds();
+    // A late-afternoon sky, bright at the horizon, blue at the zenith,
+    // with a glow toward the first light: something for the water to
+    // reflect and refract.
+    let sun = world
+        .scene
+        .lights
+        .first()
+        .map_or(DVec3::new(2.0, -3.0, 5.0), |l| {
+            DVec3::from_array(l.position)
+        })
+        .normalize_or(DVec3::Z);
     let _ = writeln!(
         s,
-        "plane {{ y, {:.6} pigment {{ color rgb <0.42,0.38,0.32> }} finish {{ diffuse 0.8 }} }}",
-        world.rain.floor_z.min(lo.z)
+        "sky_sphere {{\n  pigment {{ gradient y color_map {{ [0 color rgb <0.86,0.84,0.78>] [0.25 color rgb <0.62,0.72,0.86>] [1 color rgb <0.28,0.42,0.68>] }} }}\n  pigment {{ function {{ max(0, x*{:.4} + y*{:.4} + z*{:.4}) }} poly_wave 24 color_map {{ [0 color rgbt <1,1,1,1>] [1 color rgbt <1.0,0.92,0.75,0>] }} }}\n}}",
+        sun.x, sun.z, sun.y
+    );
+    // The ground well below the branch, mottled soil and grass, out of
+    // the way of the light and soft in a focal blur.
+    let ground = world.rain.floor_z.min(lo.z) - (2.0 * size).max(0.3);
+    let _ = writeln!(
+        s,
+        "plane {{ y, {ground:.6} pigment {{ bozo scale {:.4} color_map {{ [0 color rgb <0.10,0.14,0.06>] [0.5 color rgb <0.17,0.14,0.09>] [1 color rgb <0.09,0.18,0.07>] }} }} finish {{ diffuse 0.8 }} }}",
+        0.05 * size.max(0.2)
     );
     // Bark and file foliage.
     let (mut bark, mut foliage) = (Vec::new(), Vec::new());
@@ -295,7 +358,7 @@ pub fn write_frame(
         &bark,
         None,
         &world.bark.triangles,
-        "texture { pigment { color rgb <0.32,0.22,0.14> } finish { diffuse 0.7 specular 0.05 } }",
+        "texture { pigment { color rgb <0.32,0.22,0.14> } normal { bumps 0.3 scale 0.002 } finish { diffuse 0.7 specular 0.08 roughness 0.05 } }",
     );
     if !foliage.is_empty() {
         mesh2(
@@ -306,18 +369,43 @@ pub fn write_frame(
             "texture { pigment { color rgb <0.2,0.4,0.12> } finish { diffuse 0.7 } }",
         );
     }
-    // Leaves with the texture of this frame, and their water.
+    // Leaves with the texture of this frame, and their water. The finish
+    // is waxy (a faint specular sheen) and lets light through from behind
+    // (POV-Ray 3.7's back-side diffuse: a backlit leaf glows); where water
+    // has been (the frame's wetness mask) it is glossier, as eq. 10
+    // darkens the colour. The vein relief of the leaf's normal map bumps
+    // the surface.
     let tex_dir = dir.join("tex");
     let mut leaf_pos = Vec::new();
     for (k, leaf) in world.leaves.iter().enumerate() {
         let template = &world.templates[leaf.template];
         let lw = world.leaves.water(LeafId::new(k));
-        let name = if lw.is_wet() {
+        let relief = format!("kind_{}_relief.png", leaf.template);
+        let relief_path = tex_dir.join(&relief);
+        if !relief_path.exists() {
+            journal(&relief_path)?;
+            write_grey(&relief_path, &template.textures.relief())?;
+        }
+        let bump = format!(
+            "normal {{ uv_mapping bump_map {{ png \"tex/{relief}\" interpolate 2 bump_size 1.5 }} }}"
+        );
+        let dry_finish = "finish { diffuse 0.7, 0.35 specular 0.12 roughness 0.04 }";
+        let wet_finish = "finish { diffuse 0.6, 0.3 specular 0.55 roughness 0.006 reflection { 0.0, 0.06 fresnel on } }";
+        let texture = if lw.is_wet() {
             let name = format!("leaf_{k}_{frame:05}.png");
-            let png = leaf_texture(world, k);
+            let mask = format!("leaf_{k}_{frame:05}_wet.png");
+            let (png, wetness) = leaf_texture_and_wetness(world, k);
             journal(&tex_dir.join(&name))?;
             write_png(&tex_dir.join(&name), &png)?;
-            name
+            journal(&tex_dir.join(&mask))?;
+            write_grey(&tex_dir.join(&mask), &wetness)?;
+            // Every texture of a texture_map maps on its own.
+            let pigment = format!(
+                "pigment {{ uv_mapping image_map {{ png \"tex/{name}\" interpolate 2 }} }}"
+            );
+            format!(
+                "texture {{ uv_mapping image_pattern {{ png \"tex/{mask}\" interpolate 2 }} texture_map {{ [0 {pigment} {bump} {dry_finish}] [1 {pigment} {bump} {wet_finish}] }} }} double_illuminate"
+            )
         } else {
             let name = format!("kind_{}_dry.png", leaf.template);
             let path = tex_dir.join(&name);
@@ -325,7 +413,9 @@ pub fn write_frame(
                 journal(&path)?;
                 write_png(&path, &template.textures.dry)?;
             }
-            name
+            format!(
+                "texture {{ uv_mapping pigment {{ image_map {{ png \"tex/{name}\" interpolate 2 }} }} {bump} {dry_finish} }} double_illuminate"
+            )
         };
         leaf.world_mesh(&world.rods, template, &mut leaf_pos);
         mesh2(
@@ -333,9 +423,7 @@ pub fn write_frame(
             &leaf_pos,
             Some(&template.mesh.uvs),
             &template.mesh.triangles,
-            &format!(
-                "texture {{ uv_mapping pigment {{ image_map {{ png \"tex/{name}\" interpolate 2 }} }} finish {{ diffuse 0.75 specular 0.15 roughness 0.05 }} }} double_illuminate"
-            ),
+            &texture,
         );
         if lw.drops.is_empty() {
             continue;
@@ -358,6 +446,9 @@ pub fn write_frame(
             let (a, b, r) = drops.streak(i, shutter);
             // A wedge: as wide as the drop at its head, nothing at the
             // tail, the motion blur of a drop over the shutter time.
+            // Half the drop's radius: a falling drop is a blur of light
+            // narrower than the drop.
+            let r = 0.5 * r;
             if a.distance(b) < 1e-6 {
                 let _ = writeln!(s, "  sphere {{ {}, {:.6} }}", pv(b), r);
             } else {
@@ -368,7 +459,7 @@ pub fn write_frame(
         // light, not as lenses.
         let _ = writeln!(
             s,
-            "  pigment {{ rgbt <0.85,0.9,1.0,0.75> }} finish {{ emission 0.3 diffuse 0.2 }}\n  no_shadow\n}}"
+            "  pigment {{ rgbt <0.9,0.94,1.0,0.85> }} finish {{ emission 0.25 diffuse 0.2 }}\n  no_shadow\n}}"
         );
     }
     let path = dir.join(format!("frame_{frame:05}.pov"));
@@ -382,12 +473,20 @@ pub fn write_frame(
 /// alpha, read from the leaf's maps ([`World::update_maps`]).
 #[must_use]
 pub fn leaf_texture(world: &World, k: usize) -> RgbaImage {
+    leaf_texture_and_wetness(world, k).0
+}
+
+/// [`leaf_texture`] and the wetness `gamma` itself, as a grey image (255
+/// wet).
+#[must_use]
+pub fn leaf_texture_and_wetness(world: &World, k: usize) -> (RgbaImage, GrayImage) {
     let id = LeafId::new(k);
     let template = &world.templates[world.leaves[id].template];
     let tex = &template.textures;
     let n = tex.resolution();
     let maps = world.leaves.maps(id);
     let mut img = RgbaImage::new(n as u32, n as u32);
+    let mut wet = GrayImage::new(n as u32, n as u32);
     for j in 0..n {
         for i in 0..n {
             let g = if maps.height(i, j) > 0.0 {
@@ -395,6 +494,7 @@ pub fn leaf_texture(world: &World, k: usize) -> RgbaImage {
             } else {
                 f64::from(maps.wetness(i, j))
             };
+            wet.put_pixel(i as u32, j as u32, Luma([(255.0 * g).round() as u8]));
             let (d, w) = (
                 tex.dry.get_pixel(i as u32, j as u32),
                 tex.wet.get_pixel(i as u32, j as u32),
@@ -403,7 +503,20 @@ pub fn leaf_texture(world: &World, k: usize) -> RgbaImage {
             img.put_pixel(i as u32, j as u32, Rgba([mix(0), mix(1), mix(2), d[3]]));
         }
     }
-    img
+    (img, wet)
+}
+
+fn write_grey(path: &Path, img: &GrayImage) -> Result<(), ExportError> {
+    let mut bytes = Vec::new();
+    img.write_to(
+        &mut std::io::Cursor::new(&mut bytes),
+        image::ImageFormat::Png,
+    )
+    .map_err(|e| ExportError {
+        path: path.display().to_string(),
+        reason: std::io::Error::other(e),
+    })?;
+    write_atomic(path, &bytes)
 }
 
 fn write_png(path: &Path, img: &RgbaImage) -> Result<(), ExportError> {

@@ -97,8 +97,15 @@ pub fn povray(
         "+GA".into(),
     ];
     match quality {
-        Quality::Draft => args.extend(["+Q5".into(), "-A".into()]),
-        Quality::Final => args.extend(["+Q9".into(), "+A0.3".into(), "Declare=Photons=1".into()]),
+        // +Q8: reflection, refraction and transparency (the outline of
+        // a leaf is its texture's alpha), which lower levels skip.
+        Quality::Draft => args.extend(["+Q8".into(), "-A".into()]),
+        Quality::Final => args.extend([
+            "+Q9".into(),
+            "+A0.3".into(),
+            "Declare=Photons=1".into(),
+            "Declare=Final=1".into(),
+        ]),
     }
     let out =
         run_stoppable(Command::new("povray").args(&args).current_dir(dir), stop).map_err(|e| {

@@ -55,6 +55,21 @@ fn closeup(scene: &mut Scene) {
     scene.camera.position = Some([0.062, -0.098, 0.042]);
     scene.camera.look_at = Some([0.095, 0.0, -0.022]);
     scene.camera.fov_deg = 42.0;
+    // The blade sharp, the ground and the far rain soft.
+    scene.camera.aperture = 0.004;
+    // The sky's light from the front, and a low warm sun behind the leaf
+    // that lights it from below: seen from above, the blade glows through
+    // (the preview uses the first light only).
+    scene.lights = vec![
+        super::Light {
+            position: [2.0, -3.0, 5.0],
+            colour: [0.8, 0.82, 0.85],
+        },
+        super::Light {
+            position: [0.4, 2.0, -0.6],
+            colour: [1.0, 0.82, 0.55],
+        },
+    ];
     let rain = &mut scene.rain;
     rain.peak_rain_rate_mm_h = 80.0;
     rain.peak_time = 2.0;

@@ -342,6 +342,11 @@ pub struct CameraSection {
     pub width: u32,
     /// Image height, pixels (default: 600).
     pub height: u32,
+    /// Lens aperture for focal blur in POV-Ray's final quality, m; 0 a
+    /// pinhole, everything sharp (default: 0; the `closeup` scene: 4 mm).
+    pub aperture: f64,
+    /// The point in focus, m (default: none, `look_at`).
+    pub focus: Option<[f64; 3]>,
 }
 
 impl Default for CameraSection {
@@ -352,6 +357,8 @@ impl Default for CameraSection {
             fov_deg: 40.0,
             width: 800,
             height: 600,
+            aperture: 0.0,
+            focus: None,
         }
     }
 }
@@ -759,9 +766,16 @@ impl Scene {
         for (field, v) in [("camera.width", cam.width), ("camera.height", cam.height)] {
             check((16..=16384).contains(&v), field, v, "16 to 16384 pixels")?;
         }
+        check(
+            cam.aperture.is_finite() && (0.0..=1.0).contains(&cam.aperture),
+            "camera.aperture",
+            cam.aperture,
+            "a lens aperture in [0, 1] m (0: no focal blur)",
+        )?;
         for (field, v) in [
             ("camera.position", cam.position),
             ("camera.look_at", cam.look_at),
+            ("camera.focus", cam.focus),
         ] {
             if let Some(p) = v {
                 check(
