@@ -169,47 +169,52 @@ fn the_preview_renderer_draws_every_frame_and_ffmpeg_makes_the_video() {
 
 /// POV-Ray itself does not render a scene to the same bytes twice: two
 /// renders of one frame, even on one thread (`+WT1`), differ in a few
-/// pixels by a few levels (seen here: up to 6 of 255, in 0.01 % of the
-/// pixels). Frames of shards are held to that spread with a margin: no
-/// channel off by more than 16 levels, no more than 0.5 % of the pixels
-/// off at all.
-const POVRAY_SPREAD: (u8, f64) = (16, 0.005);
+/// pixels (seen here: up to 19 of 255 in one pixel, 0.005 % of a 160 x
+/// 120 frame, and a few levels in 0.01 % of pixels). Frames of shards are
+/// held to that spread with a margin: at most 0.5 % of the pixels differ
+/// at all, and at most 0.1 % by more than 16 levels.
+const POVRAY_SPREAD: (u8, f64, f64) = (16, 0.005, 0.001);
 
 /// The frames whose pixels differ between two renders by more than
 /// POV-Ray's own spread, with the largest difference of a channel and the
-/// share of pixels that differ; the largest of each, over all frames.
-fn differing(a: &[(String, Vec<u8>)], b: &[(String, Vec<u8>)]) -> Vec<(String, u8, f64)> {
+/// shares of pixels that differ and that differ by more than 16 levels.
+fn differing(a: &[(String, Vec<u8>)], b: &[(String, Vec<u8>)]) -> Vec<(String, u8, f64, f64)> {
     assert_eq!(
         a.iter().map(|f| &f.0).collect::<Vec<_>>(),
         b.iter().map(|f| &f.0).collect::<Vec<_>>(),
         "the same frames"
     );
-    let mut worst = (0u8, 0.0f64);
+    let mut worst = (0u8, 0.0f64, 0.0f64);
     let out = a
         .iter()
         .zip(b)
         .filter_map(|(x, y)| {
-            let d =
-                x.1.iter()
-                    .zip(&y.1)
-                    .map(|(p, q)| p.abs_diff(*q))
-                    .max()
-                    .unwrap_or(255);
-            let off =
+            let pixels = (x.1.len() / 3).max(1) as f64;
+            let diffs: Vec<u8> =
                 x.1.chunks(3)
                     .zip(y.1.chunks(3))
-                    .filter(|(p, q)| p != q)
-                    .count() as f64
-                    / (x.1.len() / 3).max(1) as f64;
-            worst = (worst.0.max(d), worst.1.max(off));
-            (x.1.len() != y.1.len() || d > POVRAY_SPREAD.0 || off > POVRAY_SPREAD.1)
-                .then(|| (x.0.clone(), d, off))
+                    .map(|(p, q)| {
+                        p.iter()
+                            .zip(q)
+                            .map(|(u, v)| u.abs_diff(*v))
+                            .max()
+                            .unwrap_or(0)
+                    })
+                    .collect();
+            let d = diffs.iter().copied().max().unwrap_or(255);
+            let off = diffs.iter().filter(|&&v| v > 0).count() as f64 / pixels;
+            let far = diffs.iter().filter(|&&v| v > POVRAY_SPREAD.0).count() as f64 / pixels;
+            worst = (worst.0.max(d), worst.1.max(off), worst.2.max(far));
+            (x.1.len() != y.1.len() || off > POVRAY_SPREAD.1 || far > POVRAY_SPREAD.2)
+                .then(|| (x.0.clone(), d, off, far))
         })
         .collect();
     eprintln!(
-        "largest difference {} levels, {:.2} % of pixels",
+        "largest difference {} levels; {:.3} % of pixels differ, {:.3} % by more than {}",
         worst.0,
-        worst.1 * 100.0
+        worst.1 * 100.0,
+        worst.2 * 100.0,
+        POVRAY_SPREAD.0
     );
     out
 }

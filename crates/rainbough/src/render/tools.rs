@@ -145,7 +145,10 @@ pub fn povray(
     let text = String::from_utf8_lossy(&out.stderr);
     let warnings = text
         .lines()
-        .filter(|l| l.contains("Warning:"))
+        // POV-Ray 3.7 calls the leaves' back-side illumination (their
+        // translucency) experimental each time: a notice, not a problem
+        // of the scene.
+        .filter(|l| l.contains("Warning:") && !l.contains("experimental feature"))
         .map(str::to_string)
         .collect();
     Ok(PovrayReport { warnings })
