@@ -384,7 +384,7 @@ pub fn write_frame(
         let relief_path = tex_dir.join(&relief);
         if !relief_path.exists() {
             journal(&relief_path)?;
-            write_grey(&relief_path, &template.textures.relief())?;
+            write_grey(&relief_path, template.textures.relief())?;
         }
         let bump = format!(
             "normal {{ uv_mapping bump_map {{ png \"tex/{relief}\" interpolate 2 bump_size 1.5 }} }}"

@@ -81,7 +81,6 @@ pub const PLOTS: [&str; 3] = ["tip_displacement", "ledger", "drops_on_leaves"];
 
 /// Writes `tip_displacement.svg`, `ledger.svg` and `drops_on_leaves.svg`
 /// into `dir`; returns their paths.
-
 pub fn write_plots(summary: &RunSummary, dir: &Path) -> Result<Vec<PathBuf>, ExportError> {
     let h = &summary.history;
     let leaves = h.first().map_or(0, |r| r.leaf_tip_displacement.len());
