@@ -40,6 +40,9 @@ pub enum Command {
     /// Watch and steer a scene live in a window (a build with the `viewer`
     /// feature): orbit, rain and wind controls, poke a leaf.
     View(ViewArgs),
+    /// Continue a run stopped by Ctrl-C, kill -9 or a crash from its last
+    /// checkpoint; it ends with the same files as a run never stopped.
+    Resume(ResumeArgs),
     /// Write a commented starter scene.
     Init(InitArgs),
     /// List the built-in scenes.
@@ -111,6 +114,10 @@ pub struct RunArgs {
     pub render: RenderArg,
     #[command(flatten)]
     pub pictures: PictureArgs,
+    /// With --render povray: write the POV-Ray scenes into pov/ and stop
+    /// there, for `rainbough render OUT [--shard K/N]` on other machines.
+    #[arg(long)]
+    pub export_only: bool,
     /// No progress bar.
     #[arg(long, short)]
     pub quiet: bool,
@@ -237,8 +244,23 @@ pub struct RenderArgs {
     /// Frames per second of the video [default: 30].
     #[arg(long, default_value_t = 30.0)]
     pub fps: f64,
+    /// Render only the K-th of N shares of the frames (K from 1 to N), for
+    /// N workers sharing the folder; whichever finds every frame there
+    /// makes the video.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<rainbough::render::Shard>,
     #[command(flatten)]
     pub pictures: PictureArgs,
+    /// No progress bar.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+#[derive(Args, Debug)]
+pub struct ResumeArgs {
+    /// The output folder of the stopped run (its run.json and
+    /// checkpoint.bin).
+    pub out: PathBuf,
     /// No progress bar.
     #[arg(long, short)]
     pub quiet: bool,

@@ -520,7 +520,7 @@ impl Running {
                         next: 0,
                         started: Instant::now(),
                     });
-                    if let Err(e) = rainbough::run::clear_frames(&self.out) {
+                    if let Err(e) = clear_recording(&self.out) {
                         eprintln!("warning: {e}");
                     }
                 }
@@ -705,6 +705,28 @@ impl Running {
         }
         Ok(())
     }
+}
+
+/// Removes the `frames/frame_NNNNN.png` of an earlier recording in `out`,
+/// so the video is made of this one's alone; other files stay.
+fn clear_recording(out: &Path) -> anyhow::Result<()> {
+    let dir = out.join("frames");
+    let Ok(entries) = std::fs::read_dir(&dir) else {
+        return Ok(());
+    };
+    for entry in entries.flatten() {
+        let name = entry.file_name();
+        let name = name.to_string_lossy();
+        let numbered = name
+            .strip_prefix("frame_")
+            .and_then(|r| r.strip_suffix(".png"))
+            .is_some_and(|d| !d.is_empty() && d.bytes().all(|b| b.is_ascii_digit()));
+        if numbered {
+            std::fs::remove_file(entry.path())
+                .with_context(|| format!("cannot remove {}", entry.path().display()))?;
+        }
+    }
+    Ok(())
 }
 
 /// The error for a machine without a Vulkan adapter that can draw into

@@ -76,6 +76,7 @@ pub fn povray(
     width: u32,
     height: u32,
     quality: Quality,
+    stop: &(dyn Fn() -> bool + Sync),
 ) -> Result<PovrayReport, ToolError> {
     let dir = scene.parent().unwrap_or(Path::new("."));
     let name = scene
@@ -96,24 +97,30 @@ pub fn povray(
         "+GA".into(),
     ];
     match quality {
-        Quality::Draft => args.extend(["+Q5".into(), "-A".into()]),
-        Quality::Final => args.extend(["+Q9".into(), "+A0.3".into(), "Declare=Photons=1".into()]),
+        // +Q8: reflection, refraction and transparency (the outline of
+        // a leaf is its texture's alpha), which lower levels skip.
+        Quality::Draft => args.extend(["+Q8".into(), "-A".into()]),
+        Quality::Final => args.extend([
+            "+Q9".into(),
+            "+A0.3".into(),
+            "Declare=Photons=1".into(),
+            "Declare=Final=1".into(),
+        ]),
     }
-    let out = Command::new("povray")
-        .args(&args)
-        .current_dir(dir)
-        .output()
-        .map_err(|e| match e.kind() {
-            std::io::ErrorKind::NotFound => ToolError::Missing {
-                program: "povray",
-                package: "povray",
-            },
-            _ => ToolError::Failed {
-                program: "povray",
-                input: scene.display().to_string(),
-                status: e.to_string(),
-                log: String::new(),
-            },
+    let out =
+        run_stoppable(Command::new("povray").args(&args).current_dir(dir), stop).map_err(|e| {
+            match e.kind() {
+                std::io::ErrorKind::NotFound => ToolError::Missing {
+                    program: "povray",
+                    package: "povray",
+                },
+                _ => ToolError::Failed {
+                    program: "povray",
+                    input: scene.display().to_string(),
+                    status: e.to_string(),
+                    log: String::new(),
+                },
+            }
         })?;
     let produced = dir.join(&tmp);
     if !out.status.success() || !produced.exists() {
@@ -138,10 +145,66 @@ pub fn povray(
     let text = String::from_utf8_lossy(&out.stderr);
     let warnings = text
         .lines()
-        .filter(|l| l.contains("Warning:"))
+        // POV-Ray 3.7 calls the leaves' back-side illumination (their
+        // translucency) experimental each time: a notice, not a problem
+        // of the scene.
+        .filter(|l| l.contains("Warning:") && !l.contains("experimental feature"))
         .map(str::to_string)
         .collect();
     Ok(PovrayReport { warnings })
+}
+
+/// Runs `command` to its end, capturing its output, like
+/// [`Command::output`]; kills it when `stop()` turns true (checked every
+/// 50 ms).
+fn run_stoppable(
+    command: &mut Command,
+    stop: &(dyn Fn() -> bool + Sync),
+) -> std::io::Result<std::process::Output> {
+    use std::io::Read;
+    use std::process::Stdio;
+    let mut child = command
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()?;
+    // Drain both pipes beside the wait, so a chatty child cannot block.
+    let drain = |pipe: Option<Box<dyn Read + Send>>| {
+        std::thread::spawn(move || {
+            let mut buf = Vec::new();
+            if let Some(mut p) = pipe {
+                let _ = p.read_to_end(&mut buf);
+            }
+            buf
+        })
+    };
+    let out = drain(
+        child
+            .stdout
+            .take()
+            .map(|p| Box::new(p) as Box<dyn Read + Send>),
+    );
+    let err = drain(
+        child
+            .stderr
+            .take()
+            .map(|p| Box::new(p) as Box<dyn Read + Send>),
+    );
+    let status = loop {
+        if let Some(status) = child.try_wait()? {
+            break status;
+        }
+        if stop() {
+            let _ = child.kill();
+            break child.wait()?;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    };
+    Ok(std::process::Output {
+        status,
+        stdout: out.join().unwrap_or_default(),
+        stderr: err.join().unwrap_or_default(),
+    })
 }
 
 fn move_file(from: &Path, to: &Path) -> Result<(), ToolError> {
@@ -195,7 +258,9 @@ pub fn video(out_dir: &Path, first: u64, fps: f64) -> Result<Vec<PathBuf>, ToolE
     let pattern = pattern.display().to_string();
     let mut made = Vec::new();
     let mp4 = out_dir.join("rain.mp4");
-    let tmp = out_dir.join(".rain.tmp.mp4");
+    // Several render shards may make the video at once: each its own
+    // temporary file.
+    let tmp = out_dir.join(format!(".rain.{}.tmp.mp4", std::process::id()));
     let common = |extra: &[&str], to: &Path| -> Vec<String> {
         let mut a: Vec<String> = ["-y", "-loglevel", "error", "-framerate"]
             .iter()
@@ -229,7 +294,7 @@ pub fn video(out_dir: &Path, first: u64, fps: f64) -> Result<Vec<PathBuf>, ToolE
     move_file(&tmp, &mp4)?;
     made.push(mp4);
     let gif = out_dir.join("rain.gif");
-    let tmp = out_dir.join(".rain.tmp.gif");
+    let tmp = out_dir.join(format!(".rain.{}.tmp.gif", std::process::id()));
     ffmpeg(
         &common(
             &[

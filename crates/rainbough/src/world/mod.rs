@@ -5,11 +5,12 @@
 //! from a scene (skeleton, bark, leaves, collision trees) in `build.rs`;
 //! the numbers the step reads, resolved once, in [`params`]; the leaves
 //! and their per-leaf state in [`leaves`]; the step's stages, one method
-//! each, in `step.rs`.
+//! each, in `step.rs`; the state a checkpoint saves in [`WorldState`].
 
 mod build;
 pub mod leaves;
 pub mod params;
+mod state;
 mod step;
 
 use std::path::Path;
@@ -30,6 +31,7 @@ use crate::water::{WaterEvents, WaterLedger};
 
 pub use leaves::{LeafId, LeafSet};
 pub use params::WorldParams;
+pub use state::WorldState;
 
 /// Errors of building or stepping a world.
 #[derive(Debug, thiserror::Error)]
@@ -59,13 +61,25 @@ pub enum WorldError {
     /// Building or stepping the rods failed.
     #[error(transparent)]
     Rod(#[from] RodError),
-    /// The sag-free rest state cannot be had.
-    #[error("{origin}: simulation.start = \"sag-free\": {reason}")]
+    /// The start state cannot be had: no sag-free rest state, or a branch
+    /// too weak to start unloaded.
+    #[error("{origin}: simulation.start = \"{start}\": {reason}")]
     RestState {
         /// Scene.
         origin: String,
+        /// `simulation.start`.
+        start: &'static str,
         /// Cause.
         reason: String,
+    },
+    /// A failure of a scene whose mesh looks like it was read in the wrong
+    /// unit, with that hint.
+    #[error("{error}; {hint}")]
+    Hinted {
+        /// The failure.
+        error: Box<WorldError>,
+        /// What looks wrong.
+        hint: String,
     },
     /// The integrator cannot step this system at the scene's step.
     #[error("{origin}: model.integrator = \"{integrator}\": {reason}")]
@@ -84,6 +98,9 @@ impl WorldError {
     /// simulation.
     #[must_use]
     pub fn is_bad_input(&self) -> bool {
+        if let Self::Hinted { error, .. } = self {
+            return error.is_bad_input();
+        }
         !matches!(
             self,
             Self::Rod(RodError::Unstable { .. })
@@ -179,8 +196,12 @@ pub struct WorldCounts {
     pub facets: usize,
     /// Leaf texture resolutions, one per leaf kind.
     pub grid_sizes: Vec<usize>,
-    /// Estimated peak memory, bytes.
+    /// Estimated peak memory of `rainbough run` with the scene's
+    /// defaults, bytes ([`crate::run::estimate`]).
     pub memory_estimate_bytes: u64,
+    /// Estimated bytes that run writes.
+    #[serde(default)]
+    pub disk_estimate_bytes: u64,
 }
 
 /// A scene ready to simulate.
@@ -266,7 +287,7 @@ impl World {
             .iter()
             .map(|l| self.templates[l.template].mesh.triangle_count())
             .sum();
-        WorldCounts {
+        let mut counts = WorldCounts {
             rods: self.rods.rods().len(),
             petioles: self.leaves.len(),
             rings: self.rods.ring_count(),
@@ -277,8 +298,13 @@ impl World {
             vertices: self.bark.vertex_count() + self.foliage.vertex_count() + leaf_v,
             facets: self.bark.triangle_count() + self.foliage.triangle_count() + leaf_f,
             grid_sizes: self.templates.iter().map(|t| t.params.resolution).collect(),
-            memory_estimate_bytes: self.scene.memory_estimate(),
-        }
+            memory_estimate_bytes: 0,
+            disk_estimate_bytes: 0,
+        };
+        let e = crate::run::estimate::default_run(self, &counts);
+        counts.memory_estimate_bytes = e.memory_bytes;
+        counts.disk_estimate_bytes = e.disk_bytes;
+        counts
     }
 
     /// The bark and file foliage, deformed to the current pose.
