@@ -263,3 +263,56 @@ pub fn impact(
         drop_energy,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    //! A drop's impulse shared over the nodes under the hit: the shares
+    //! add up to the impulse and its moment, and applying them changes the
+    //! patch's momentum by exactly the impulse.
+
+    use glam::DVec3;
+
+    use super::RigidPatch;
+    use crate::bench::rod::{CantileverConfig, CantileverMode, build_cantilever};
+    use crate::rod::{Integrator, NodeId, RingId};
+
+    #[test]
+    fn impulse_shares_keep_the_impulse_and_its_moment() {
+        let cfg = CantileverConfig::new(CantileverMode::Freq, 10, Integrator::BackwardEuler);
+        let (mut sys, tip) = build_cantilever(&cfg).unwrap();
+        // The tip ring and the ring before it: six nodes, a rigid body.
+        let mut nodes: Vec<NodeId> = sys.ring_nodes(tip).unwrap().to_vec();
+        nodes.extend(sys.ring_nodes(RingId(tip.0 - 1)).unwrap());
+        let patch = RigidPatch::new(&sys, &nodes).unwrap().unwrap();
+        let p = sys.positions()[nodes[0].0 as usize] + DVec3::new(1e-3, 2e-3, 0.5e-3);
+        let j = DVec3::new(0.2e-4, -0.5e-4, -1.3e-4);
+        let shares = patch.shares(p, j);
+        let net: DVec3 = shares.iter().map(|s| s.1).sum();
+        let moment: DVec3 = shares
+            .iter()
+            .map(|(n, s)| (sys.positions()[n.0 as usize] - p).cross(*s))
+            .sum();
+        assert!(
+            (net - j).length() < 1e-15 * j.length().max(1.0) + 1e-18,
+            "net {net} vs {j}"
+        );
+        assert!(
+            moment.length() < 1e-12 * j.length(),
+            "moment about the point {moment}"
+        );
+        // Applied: the patch's momentum changes by j.
+        let momentum = |sys: &crate::rod::RodSystem| -> DVec3 {
+            nodes
+                .iter()
+                .map(|n| sys.masses()[n.0 as usize] * sys.velocities()[n.0 as usize])
+                .sum()
+        };
+        let before = momentum(&sys);
+        patch.apply_impulse(&mut sys, p, j).unwrap();
+        let gained = momentum(&sys) - before;
+        assert!(
+            (gained - j).length() < 1e-12 * j.length(),
+            "{gained} vs {j}"
+        );
+    }
+}

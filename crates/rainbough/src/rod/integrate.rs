@@ -767,3 +767,92 @@ impl RodSystem {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    //! One step of each implicit scheme against the equations that define
+    //! it, evaluated with the system's own forces at the new state.
+
+    use super::*;
+    use crate::bench::rod::{
+        CantileverConfig, CantileverMode, build_cantilever, set_first_mode_shape,
+    };
+
+    /// A 20-element cantilever under gravity, swinging in its first mode.
+    fn swinging(integrator: Integrator) -> RodSystem {
+        let cfg = CantileverConfig::new(CantileverMode::Freq, 20, integrator);
+        let (mut sys, _) = build_cantilever(&cfg).unwrap();
+        set_first_mode_shape(&mut sys, &cfg).unwrap();
+        // Give it speed as well as shape, so damping and the velocity
+        // terms take part.
+        let v: Vec<DVec3> = sys
+            .positions()
+            .iter()
+            .zip(sys.rest_positions.iter())
+            .map(|(p, r)| 50.0 * (*p - *r))
+            .collect();
+        let x = sys.positions().to_vec();
+        sys.set_state(&x, &v).unwrap();
+        sys
+    }
+
+    /// `|M (v1 - v_ref) - c f(x1, v1)|` over `|c f(x1, v1)|`, largest over
+    /// the free nodes.
+    fn residual(sys: &mut RodSystem, v_ref: &[DVec3], c: f64) -> f64 {
+        let mut f = Vec::new();
+        sys.total_forces(&mut f);
+        let scale = f.iter().map(|v| (c * *v).length()).fold(0.0, f64::max);
+        (0..f.len())
+            .filter(|&i| sys.inv_masses[i] != 0.0)
+            .map(|i| (sys.masses[i] * (sys.velocities[i] - v_ref[i]) - c * f[i]).length())
+            .fold(0.0, f64::max)
+            / scale
+    }
+
+    #[test]
+    fn a_backward_euler_step_solves_its_equation() {
+        // x1 = x0 + h v1 and M (v1 - v0) = h f(x1, v1), to the accuracy
+        // of one Newton step on a mildly nonlinear system: relative to
+        // h f, the residual (the linearisation error) falls faster than h
+        // (measured: 8.7e-4 at 1 ms, 3.3e-5 at 0.1 ms).
+        for h in [1e-3, 1e-4] {
+            let mut sys = swinging(Integrator::BackwardEuler);
+            let (x0, v0) = (sys.positions().to_vec(), sys.velocities().to_vec());
+            sys.step(h).unwrap();
+            for i in 0..x0.len() {
+                let expect = x0[i] + h * sys.velocities[i];
+                assert!(
+                    (sys.positions[i] - expect).length() < 1e-12,
+                    "x1 = x0 + h v1"
+                );
+            }
+            let r = residual(&mut sys, &v0, h);
+            eprintln!("backward Euler, h = {h:e}: relative residual {r:.2e}");
+            assert!(r < 2e-3, "h = {h}: residual {r}");
+        }
+    }
+
+    #[test]
+    fn a_bdf2_step_solves_its_equation() {
+        // After a first (backward Euler) step: x2 = (4 x1 - x0) / 3 + c v2
+        // and M (v2 - (4 v1 - v0) / 3) = c f(x2, v2), c = 2 h / 3.
+        let h = 1e-4;
+        let mut sys = swinging(Integrator::Bdf2);
+        let (x0, v0) = (sys.positions().to_vec(), sys.velocities().to_vec());
+        sys.step(h).unwrap();
+        let (x1, v1) = (sys.positions().to_vec(), sys.velocities().to_vec());
+        sys.step(h).unwrap();
+        let c = 2.0 * h / 3.0;
+        for i in 0..x0.len() {
+            if sys.inv_masses[i] == 0.0 {
+                continue;
+            }
+            let expect = (4.0 * x1[i] - x0[i]) / 3.0 + c * sys.velocities[i];
+            assert!((sys.positions[i] - expect).length() < 1e-12, "node {i}");
+        }
+        let v_ref: Vec<DVec3> = (0..v0.len()).map(|i| (4.0 * v1[i] - v0[i]) / 3.0).collect();
+        let r = residual(&mut sys, &v_ref, c);
+        eprintln!("BDF2, h = {h:e}: relative residual {r:.2e}");
+        assert!(r < 2e-3, "residual {r}");
+    }
+}

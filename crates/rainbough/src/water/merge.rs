@@ -193,3 +193,83 @@ impl LeafWater {
         self.drops.remove(j);
     }
 }
+
+#[cfg(test)]
+mod tests {
+    //! Merging on its own: what is conserved, where the drop goes, and
+    //! which drops touch.
+
+    use glam::DVec2;
+
+    use super::super::drop::footprint_radius;
+    use super::super::{DropState, LeafDrop, LeafWater, WaterParams};
+
+    fn drop(x: f64, y: f64, volume: f64, vx: f64) -> LeafDrop {
+        LeafDrop {
+            position: DVec2::new(x, y),
+            velocity: DVec2::new(vx, 0.0),
+            volume,
+            state: DropState::Moving,
+            travelled: 0.0,
+        }
+    }
+
+    #[test]
+    fn touching_drops_merge_keeping_volume_momentum_and_centre_of_mass() {
+        let params = WaterParams::default();
+        let (v1, v2) = (10e-9, 4e-9);
+        let a = footprint_radius(v1, params.theta()) + footprint_radius(v2, params.theta());
+        let mut w = LeafWater::default();
+        w.drops = vec![
+            drop(0.02, 0.0, v1, 0.01),
+            drop(0.02 + 0.9 * a, 0.0, v2, -0.02),
+            // Far from both: stays.
+            drop(0.05, 0.01, 3e-9, 0.0),
+        ];
+        let momentum =
+            |w: &LeafWater| -> DVec2 { w.drops.iter().map(|d| d.volume * d.velocity).sum() };
+        let volume = |w: &LeafWater| -> f64 { w.drops.iter().map(|d| d.volume).sum() };
+        let centre = |w: &LeafWater| -> DVec2 {
+            w.drops.iter().map(|d| d.volume * d.position).sum::<DVec2>() / volume(w)
+        };
+        let (p0, vol0, c0) = (momentum(&w), volume(&w), centre(&w));
+        assert_eq!(w.merge_all(&params), 1);
+        assert_eq!(w.drops.len(), 2);
+        assert!((volume(&w) - vol0).abs() < 1e-24, "volume kept");
+        assert!((momentum(&w) - p0).length() < 1e-24, "momentum kept");
+        assert!((centre(&w) - c0).length() < 1e-15, "centre of mass kept");
+        let merged = w.drops.iter().find(|d| d.volume > 5e-9).unwrap();
+        let expect = (v1 * 0.02 + v2 * (0.02 + 0.9 * a)) / (v1 + v2);
+        assert!((merged.position.x - expect).abs() < 1e-15);
+    }
+
+    #[test]
+    fn drops_just_apart_do_not_merge() {
+        let params = WaterParams::default();
+        let (v1, v2) = (10e-9, 4e-9);
+        let a = footprint_radius(v1, params.theta()) + footprint_radius(v2, params.theta());
+        let mut w = LeafWater::default();
+        w.drops = vec![
+            drop(0.02, 0.0, v1, 0.0),
+            drop(0.02 + 1.01 * a, 0.0, v2, 0.0),
+        ];
+        assert_eq!(w.merge_all(&params), 0);
+        assert_eq!(w.drops.len(), 2);
+    }
+
+    #[test]
+    fn a_hanging_drop_stays_where_it_hangs_when_another_joins_it() {
+        let params = WaterParams::default();
+        let (v1, v2) = (20e-9, 5e-9);
+        let a = footprint_radius(v1, params.theta()) + footprint_radius(v2, params.theta());
+        let mut w = LeafWater::default();
+        let mut hanging = drop(0.07, 0.0, v1, 0.0);
+        hanging.state = DropState::Hanging;
+        w.drops = vec![drop(0.07 - 0.5 * a, 0.0, v2, 0.03), hanging];
+        assert_eq!(w.merge_all(&params), 1);
+        let d = w.drops[0];
+        assert_eq!(d.state, DropState::Hanging);
+        assert_eq!(d.position, DVec2::new(0.07, 0.0));
+        assert!((d.volume - (v1 + v2)).abs() < 1e-24);
+    }
+}
