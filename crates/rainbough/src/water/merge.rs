@@ -219,13 +219,15 @@ mod tests {
         let params = WaterParams::default();
         let (v1, v2) = (10e-9, 4e-9);
         let a = footprint_radius(v1, params.theta()) + footprint_radius(v2, params.theta());
-        let mut w = LeafWater::default();
-        w.drops = vec![
-            drop(0.02, 0.0, v1, 0.01),
-            drop(0.02 + 0.9 * a, 0.0, v2, -0.02),
-            // Far from both: stays.
-            drop(0.05, 0.01, 3e-9, 0.0),
-        ];
+        let mut w = LeafWater {
+            drops: vec![
+                drop(0.02, 0.0, v1, 0.01),
+                drop(0.02 + 0.9 * a, 0.0, v2, -0.02),
+                // Far from both: stays.
+                drop(0.05, 0.01, 3e-9, 0.0),
+            ],
+            ..LeafWater::default()
+        };
         let momentum =
             |w: &LeafWater| -> DVec2 { w.drops.iter().map(|d| d.volume * d.velocity).sum() };
         let volume = |w: &LeafWater| -> f64 { w.drops.iter().map(|d| d.volume).sum() };
@@ -248,11 +250,13 @@ mod tests {
         let params = WaterParams::default();
         let (v1, v2) = (10e-9, 4e-9);
         let a = footprint_radius(v1, params.theta()) + footprint_radius(v2, params.theta());
-        let mut w = LeafWater::default();
-        w.drops = vec![
-            drop(0.02, 0.0, v1, 0.0),
-            drop(0.02 + 1.01 * a, 0.0, v2, 0.0),
-        ];
+        let mut w = LeafWater {
+            drops: vec![
+                drop(0.02, 0.0, v1, 0.0),
+                drop(0.02 + 1.01 * a, 0.0, v2, 0.0),
+            ],
+            ..LeafWater::default()
+        };
         assert_eq!(w.merge_all(&params), 0);
         assert_eq!(w.drops.len(), 2);
     }
