@@ -36,8 +36,11 @@ def cli_run(cli, tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def stepped():
-    """The built-in default stepped 30 frames from Python."""
-    world = rainbough.World(rainbough.Scene.builtin("default"), seed=SEED)
+    """The built-in default stepped 30 frames from Python, its duration the
+    command line's (the summary's estimates count the frames)."""
+    scene = rainbough.Scene.builtin("default")
+    scene.set("simulation.duration", 1.0)
+    world = rainbough.World(scene, seed=SEED)
     world.step(30)
     return world
 
