@@ -384,7 +384,7 @@ pub fn write_frame(
         let relief_path = tex_dir.join(&relief);
         if !relief_path.exists() {
             journal(&relief_path)?;
-            write_grey(&relief_path, template.textures.relief())?;
+            write_png(&relief_path, template.textures.relief())?;
         }
         let bump = format!(
             "normal {{ uv_mapping bump_map {{ png \"tex/{relief}\" interpolate 2 bump_size 1.5 }} }}"
@@ -398,7 +398,7 @@ pub fn write_frame(
             journal(&tex_dir.join(&name))?;
             write_png(&tex_dir.join(&name), &png)?;
             journal(&tex_dir.join(&mask))?;
-            write_grey(&tex_dir.join(&mask), &wetness)?;
+            write_png(&tex_dir.join(&mask), &wetness)?;
             // Every texture of a texture_map maps on its own.
             let pigment = format!(
                 "pigment {{ uv_mapping image_map {{ png \"tex/{name}\" interpolate 2 }} }}"
@@ -525,20 +525,14 @@ pub fn leaf_texture_and_wetness(world: &World, k: usize) -> (RgbaImage, GrayImag
     (img, wet)
 }
 
-fn write_grey(path: &Path, img: &GrayImage) -> Result<(), ExportError> {
-    let mut bytes = Vec::new();
-    img.write_to(
-        &mut std::io::Cursor::new(&mut bytes),
-        image::ImageFormat::Png,
-    )
-    .map_err(|e| ExportError {
-        path: path.display().to_string(),
-        reason: std::io::Error::other(e),
-    })?;
-    write_atomic(path, &bytes)
-}
-
-fn write_png(path: &Path, img: &RgbaImage) -> Result<(), ExportError> {
+/// Writes an image (colour or grey) as PNG, atomically.
+fn write_png<P: image::PixelWithColorType>(
+    path: &Path,
+    img: &image::ImageBuffer<P, Vec<P::Subpixel>>,
+) -> Result<(), ExportError>
+where
+    [P::Subpixel]: image::EncodableLayout,
+{
     let mut bytes = Vec::new();
     img.write_to(
         &mut std::io::Cursor::new(&mut bytes),

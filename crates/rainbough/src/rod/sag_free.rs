@@ -38,6 +38,20 @@ pub struct SagFreeReport {
 }
 
 impl RodSystem {
+    /// Each free node's weight (its mass and what it carries under
+    /// gravity), N; zero on fixed nodes.
+    fn weights(&self) -> Vec<DVec3> {
+        (0..self.positions.len())
+            .map(|i| {
+                if self.inv_masses[i] == 0.0 {
+                    DVec3::ZERO
+                } else {
+                    self.masses[i] * self.params.gravity
+                }
+            })
+            .collect()
+    }
+
     /// For a start unloaded (`simulation.start = "rest"`): refuses a
     /// structure that its own weight would stretch past the spring limit:
     /// the largest spring strain of the linear static sag `K u = F`
@@ -46,16 +60,7 @@ impl RodSystem {
     /// its static sag; damping and the stiffening of large deflections
     /// keep real branches below that, so the static sag is the test.)
     pub fn check_rest_start(&mut self) -> Result<(), RodError> {
-        let gravity = self.params.gravity;
-        let loads: Vec<DVec3> = (0..self.positions.len())
-            .map(|i| {
-                if self.inv_masses[i] == 0.0 {
-                    DVec3::ZERO
-                } else {
-                    self.masses[i] * gravity
-                }
-            })
-            .collect();
+        let loads = self.weights();
         if loads.iter().all(|f| *f == DVec3::ZERO) {
             return Ok(());
         }
@@ -93,16 +98,7 @@ impl RodSystem {
     /// refused naming the rod.
     pub fn make_sag_free(&mut self) -> Result<SagFreeReport, RodError> {
         self.check_unstepped()?;
-        let gravity = self.params.gravity;
-        let loads: Vec<DVec3> = (0..self.positions.len())
-            .map(|i| {
-                if self.inv_masses[i] == 0.0 {
-                    DVec3::ZERO
-                } else {
-                    self.masses[i] * gravity
-                }
-            })
-            .collect();
+        let loads = self.weights();
         if loads.iter().all(|f| *f == DVec3::ZERO) {
             return Ok(SagFreeReport::default());
         }
