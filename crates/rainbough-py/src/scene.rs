@@ -325,8 +325,16 @@ impl Scene {
     /// memory_estimate_bytes, disk_estimate_bytes). Raises `ValueError` for a bad scene.
     fn validate<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let (scene, origin) = (&self.inner, &self.origin);
-        let (counts, sag_free) = py
-            .detach(|| RWorld::build(scene, origin).map(|w| (w.counts(), w.sag_free)))
+        let (counts, sag_free, estimate) = py
+            .detach(|| {
+                RWorld::build(scene, origin).map(|w| {
+                    (
+                        w.counts(),
+                        w.sag_free,
+                        rainbough::run::estimate::default_run(&w),
+                    )
+                })
+            })
             .map_err(world_error)?;
         let mut v = serde_json::to_value(&counts).expect("counts serialise");
         v["scene"] = Value::String(self.inner.name.clone());
@@ -334,6 +342,8 @@ impl Scene {
         v["start"] = Value::String(self.inner.simulation.start.name().to_string());
         v["max_prestrain"] = serde_json::json!(sag_free.map(|r| r.max_prestrain));
         v["removed_sag_m"] = serde_json::json!(sag_free.map(|r| r.removed_sag));
+        v["memory_estimate_bytes"] = serde_json::json!(estimate.memory_bytes);
+        v["disk_estimate_bytes"] = serde_json::json!(estimate.disk_bytes);
         to_py(py, &v)
     }
 

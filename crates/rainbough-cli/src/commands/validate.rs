@@ -19,12 +19,17 @@ struct Validated<'a> {
     max_prestrain: Option<f64>,
     /// How far the branch would have sagged, m.
     removed_sag_m: Option<f64>,
+    /// Peak memory of `run` with the scene's defaults, bytes.
+    memory_estimate_bytes: u64,
+    /// Bytes that run writes.
+    disk_estimate_bytes: u64,
 }
 
 pub fn validate(args: &ValidateArgs) -> anyhow::Result<()> {
     let (scene, origin) = load_scene(&args.scene)?;
     let world = build_world(&scene, &origin)?;
     let c = world.counts();
+    let estimate = rainbough::run::estimate::default_run(&world);
     let model = &world.model;
     out!("{origin}: valid");
     let preset = model.preset.name();
@@ -42,8 +47,8 @@ pub fn validate(args: &ValidateArgs) -> anyhow::Result<()> {
     out!("  mesh vertices {}, facets {}", c.vertices, c.facets);
     out!(
         "  estimates for `run` with the scene's defaults: peak memory {:.1} MiB, disk {}",
-        c.memory_estimate_bytes as f64 / f64::from(1 << 20),
-        crate::output::bytes(c.disk_estimate_bytes)
+        estimate.memory_bytes as f64 / f64::from(1 << 20),
+        crate::output::bytes(estimate.disk_bytes)
     );
     match &world.sag_free {
         Some(r) => out!(
@@ -60,6 +65,8 @@ pub fn validate(args: &ValidateArgs) -> anyhow::Result<()> {
             start: scene.simulation.start.name(),
             max_prestrain: world.sag_free.map(|r: SagFreeReport| r.max_prestrain),
             removed_sag_m: world.sag_free.map(|r| r.removed_sag),
+            memory_estimate_bytes: estimate.memory_bytes,
+            disk_estimate_bytes: estimate.disk_bytes,
         });
     }
     Ok(())

@@ -71,14 +71,14 @@ pub fn estimate(world: &World, options: &RunOptions, extras: Extras) -> Estimate
 /// The estimate of what `rainbough run` does with the scene's defaults:
 /// preview frames at the camera's size, their video, the scene's outputs.
 #[must_use]
-pub fn default_run(world: &World, counts: &WorldCounts) -> Estimate {
+pub fn default_run(world: &World) -> Estimate {
     let cam = &world.scene.camera;
     let size = (cam.width, cam.height);
     let options = RunOptions {
         preview: Some(size),
         ..RunOptions::of_scene(&world.scene, std::path::PathBuf::new())
     };
-    estimate_with(world, counts, &options, Extras::default_run(size))
+    estimate_with(world, &world.counts(), &options, Extras::default_run(size))
 }
 
 fn estimate_with(world: &World, c: &WorldCounts, options: &RunOptions, extras: Extras) -> Estimate {

@@ -196,12 +196,6 @@ pub struct WorldCounts {
     pub facets: usize,
     /// Leaf texture resolutions, one per leaf kind.
     pub grid_sizes: Vec<usize>,
-    /// Estimated peak memory of `rainbough run` with the scene's
-    /// defaults, bytes ([`crate::run::estimate`]).
-    pub memory_estimate_bytes: u64,
-    /// Estimated bytes that run writes.
-    #[serde(default)]
-    pub disk_estimate_bytes: u64,
 }
 
 /// A scene ready to simulate.
@@ -287,7 +281,7 @@ impl World {
             .iter()
             .map(|l| self.templates[l.template].mesh.triangle_count())
             .sum();
-        let mut counts = WorldCounts {
+        WorldCounts {
             rods: self.rods.rods().len(),
             petioles: self.leaves.len(),
             rings: self.rods.ring_count(),
@@ -298,13 +292,7 @@ impl World {
             vertices: self.bark.vertex_count() + self.foliage.vertex_count() + leaf_v,
             facets: self.bark.triangle_count() + self.foliage.triangle_count() + leaf_f,
             grid_sizes: self.templates.iter().map(|t| t.params.resolution).collect(),
-            memory_estimate_bytes: 0,
-            disk_estimate_bytes: 0,
-        };
-        let e = crate::run::estimate::default_run(self, &counts);
-        counts.memory_estimate_bytes = e.memory_bytes;
-        counts.disk_estimate_bytes = e.disk_bytes;
-        counts
+        }
     }
 
     /// The bark and file foliage, deformed to the current pose.
