@@ -37,12 +37,12 @@ pub enum Command {
     /// Render the POV-Ray scenes of a run into frames/ (resuming where an
     /// earlier render stopped) and make rain.mp4 and rain.gif.
     Render(RenderArgs),
-    /// Watch and steer a scene live in a window (a build with the `viewer`
-    /// feature): orbit, rain and wind controls, poke a leaf.
-    View(ViewArgs),
     /// Continue a run stopped by Ctrl-C, kill -9 or a crash from its last
     /// checkpoint; it ends with the same files as a run never stopped.
     Resume(ResumeArgs),
+    /// Watch and steer a scene live in a window (a build with the `viewer`
+    /// feature): orbit, rain and wind controls, poke a leaf.
+    View(ViewArgs),
     /// Write a commented starter scene.
     Init(InitArgs),
     /// List the built-in scenes.

@@ -44,8 +44,8 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Command::Validate(args) => commands::validate::validate(&args),
         Command::Init(args) => commands::init::init(&args),
         Command::Render(args) => commands::render::render(&args),
-        Command::View(args) => commands::view::view(&args),
         Command::Resume(args) => commands::run::resume(&args),
+        Command::View(args) => commands::view::view(&args),
         Command::Scenes => commands::scenes::scenes(),
         Command::Bench(bench) => match bench {
             BenchCommand::Rod(args) => commands::bench::rod::rod(&args),

@@ -152,10 +152,12 @@ struct Mouse {
     shift: bool,
 }
 
-/// Frames being recorded into `out/frames/`.
+/// Frames being recorded into `out/frames/`; the folder's manifest lists
+/// them, as a run's does.
 struct Recording {
     next: u64,
     started: Instant,
+    folder: Option<rainbough::run::folder::OutputFolder>,
 }
 
 /// The open window and everything it drives.
@@ -516,13 +518,29 @@ impl Running {
                 if self.recording.is_some() {
                     self.stop_recording();
                 } else {
+                    // The folder is the recording's: what an earlier run or
+                    // recording wrote there goes, nothing else.
+                    let manifest = rainbough::run::folder::RunManifest::new(
+                        &self.title,
+                        0,
+                        0,
+                        std::env::args().skip(1).collect(),
+                    );
+                    let folder = std::fs::create_dir_all(&self.out)
+                        .map_err(anyhow::Error::from)
+                        .and_then(|()| {
+                            rainbough::run::folder::OutputFolder::claim(&self.out, manifest)
+                                .map(|(f, _)| f)
+                                .map_err(anyhow::Error::from)
+                        });
+                    let folder = folder
+                        .map_err(|e| eprintln!("warning: {e}; the recording is not in a manifest"))
+                        .ok();
                     self.recording = Some(Recording {
                         next: 0,
                         started: Instant::now(),
+                        folder,
                     });
-                    if let Err(e) = clear_recording(&self.out) {
-                        eprintln!("warning: {e}");
-                    }
                 }
             }
         }
@@ -620,7 +638,11 @@ impl Running {
         if let Some(rec) = &mut self.recording {
             let n = rec.next;
             rec.next += 1;
-            let path = self.out.join("frames").join(format!("frame_{n:05}.png"));
+            let name = format!("frames/frame_{n:05}.png");
+            if let Some(folder) = &mut rec.folder {
+                folder.will_write(&name)?;
+            }
+            let path = self.out.join(name);
             self.save(&path)?;
         }
         Ok(())
@@ -639,9 +661,28 @@ impl Running {
     /// Ends a recording: rain.mp4 (and rain.gif) from its frames, at the
     /// rate they were drawn, as `run` makes them.
     fn stop_recording(&mut self) {
-        let Some(rec) = self.recording.take() else {
+        let Some(mut rec) = self.recording.take() else {
             return;
         };
+        let folder = rec.folder.take();
+        self.make_video(&rec);
+        // The manifest lists what the recording wrote, the video included.
+        if let Some(mut folder) = folder {
+            let listed = ["rain.mp4", "rain.gif"]
+                .iter()
+                .try_for_each(|name| folder.will_write(name));
+            if let Err(e) = listed.map_err(anyhow::Error::from).and_then(|()| {
+                folder
+                    .finish(rainbough::run::folder::RunStatus::Complete, None)
+                    .map_err(anyhow::Error::from)
+            }) {
+                eprintln!("warning: {e}");
+            }
+        }
+    }
+
+    /// rain.mp4 and rain.gif from a recording's frames.
+    fn make_video(&self, rec: &Recording) {
         let fps = (rec.next as f64 / rec.started.elapsed().as_secs_f64().max(1e-3))
             .clamp(1.0, self.frame_rate.max(1.0) * 4.0);
         if rec.next == 0 {
@@ -705,28 +746,6 @@ impl Running {
         }
         Ok(())
     }
-}
-
-/// Removes the `frames/frame_NNNNN.png` of an earlier recording in `out`,
-/// so the video is made of this one's alone; other files stay.
-fn clear_recording(out: &Path) -> anyhow::Result<()> {
-    let dir = out.join("frames");
-    let Ok(entries) = std::fs::read_dir(&dir) else {
-        return Ok(());
-    };
-    for entry in entries.flatten() {
-        let name = entry.file_name();
-        let name = name.to_string_lossy();
-        let numbered = name
-            .strip_prefix("frame_")
-            .and_then(|r| r.strip_suffix(".png"))
-            .is_some_and(|d| !d.is_empty() && d.bytes().all(|b| b.is_ascii_digit()));
-        if numbered {
-            std::fs::remove_file(entry.path())
-                .with_context(|| format!("cannot remove {}", entry.path().display()))?;
-        }
-    }
-    Ok(())
 }
 
 /// The error for a machine without a Vulkan adapter that can draw into

@@ -384,7 +384,7 @@ pub fn write_frame(
         let relief_path = tex_dir.join(&relief);
         if !relief_path.exists() {
             journal(&relief_path)?;
-            write_grey(&relief_path, template.textures.relief())?;
+            write_png(&relief_path, template.textures.relief())?;
         }
         let bump = format!(
             "normal {{ uv_mapping bump_map {{ png \"tex/{relief}\" interpolate 2 bump_size 1.5 }} }}"
@@ -398,7 +398,7 @@ pub fn write_frame(
             journal(&tex_dir.join(&name))?;
             write_png(&tex_dir.join(&name), &png)?;
             journal(&tex_dir.join(&mask))?;
-            write_grey(&tex_dir.join(&mask), &wetness)?;
+            write_png(&tex_dir.join(&mask), &wetness)?;
             // Every texture of a texture_map maps on its own.
             let pigment = format!(
                 "pigment {{ uv_mapping image_map {{ png \"tex/{name}\" interpolate 2 }} }}"
@@ -485,13 +485,6 @@ pub fn leaf_texture_and_wetness(world: &World, k: usize) -> (RgbaImage, GrayImag
     let tex = &template.textures;
     let n = tex.resolution();
     let maps = world.leaves.maps(id);
-    let gamma = |height: f32, wetness: f32| {
-        if height > 0.0 {
-            1.0
-        } else {
-            f64::from(wetness)
-        }
-    };
     let texel = |g: f64, i: usize, j: usize| {
         let (d, w) = (
             tex.dry.get_pixel(i as u32, j as u32),
@@ -500,45 +493,46 @@ pub fn leaf_texture_and_wetness(world: &World, k: usize) -> (RgbaImage, GrayImag
         let mix = |c: usize| ((1.0 - g) * f64::from(d[c]) + g * f64::from(w[c])).round() as u8;
         Rgba([mix(0), mix(1), mix(2), d[3]])
     };
+    let g = |height: f32, wetness: f32| {
+        if height > 0.0 {
+            1.0
+        } else {
+            f64::from(wetness)
+        }
+    };
     let grey = |g: f64| Luma([(255.0 * g).round() as u8]);
     let mut wet = GrayImage::new(n as u32, n as u32);
     if tex.dry.dimensions() != (n as u32, n as u32) {
         let mut img = RgbaImage::new(n as u32, n as u32);
         for j in 0..n {
             for i in 0..n {
-                let g = gamma(maps.height(i, j), maps.wetness(i, j));
-                wet.put_pixel(i as u32, j as u32, grey(g));
-                img.put_pixel(i as u32, j as u32, texel(g, i, j));
+                let gij = g(maps.height(i, j), maps.wetness(i, j));
+                img.put_pixel(i as u32, j as u32, texel(gij, i, j));
+                wet.put_pixel(i as u32, j as u32, grey(gij));
             }
         }
         return (img, wet);
     }
     // Outside the maps' tiles the leaf is dry, and a dry texel mixes to
-    // the dry texture's exactly (1 d + 0 w = d) with a wetness of 0: only
-    // the tiles are worked out.
+    // the dry texture's exactly (1 d + 0 w = d): only the tiles are
+    // worked out.
     let mut img = tex.dry.clone();
     maps.for_each_cell(|i, j, height, wetness| {
-        let g = gamma(height, wetness);
-        wet.put_pixel(i as u32, j as u32, grey(g));
-        img.put_pixel(i as u32, j as u32, texel(g, i, j));
+        let gij = g(height, wetness);
+        img.put_pixel(i as u32, j as u32, texel(gij, i, j));
+        wet.put_pixel(i as u32, j as u32, grey(gij));
     });
     (img, wet)
 }
 
-fn write_grey(path: &Path, img: &GrayImage) -> Result<(), ExportError> {
-    let mut bytes = Vec::new();
-    img.write_to(
-        &mut std::io::Cursor::new(&mut bytes),
-        image::ImageFormat::Png,
-    )
-    .map_err(|e| ExportError {
-        path: path.display().to_string(),
-        reason: std::io::Error::other(e),
-    })?;
-    write_atomic(path, &bytes)
-}
-
-fn write_png(path: &Path, img: &RgbaImage) -> Result<(), ExportError> {
+/// Writes an image (colour or grey) as PNG, atomically.
+fn write_png<P: image::PixelWithColorType>(
+    path: &Path,
+    img: &image::ImageBuffer<P, Vec<P::Subpixel>>,
+) -> Result<(), ExportError>
+where
+    [P::Subpixel]: image::EncodableLayout,
+{
     let mut bytes = Vec::new();
     img.write_to(
         &mut std::io::Cursor::new(&mut bytes),
@@ -572,26 +566,22 @@ mod tests {
             let maps = world.leaves.maps(id);
             wet += usize::from(maps.tile_count() > 0);
             let n = tex.resolution() as u32;
-            let gamma = |i: usize, j: usize| {
-                if maps.height(i, j) > 0.0 {
+            let every = RgbaImage::from_fn(n, n, |i, j| {
+                let (i, j) = (i as usize, j as usize);
+                let g = if maps.height(i, j) > 0.0 {
                     1.0
                 } else {
                     f64::from(maps.wetness(i, j))
-                }
-            };
-            let every = RgbaImage::from_fn(n, n, |i, j| {
-                let g = gamma(i as usize, j as usize);
-                let (d, w) = (tex.dry.get_pixel(i, j), tex.wet.get_pixel(i, j));
+                };
+                let (d, w) = (
+                    tex.dry.get_pixel(i as u32, j as u32),
+                    tex.wet.get_pixel(i as u32, j as u32),
+                );
                 let mix =
                     |c: usize| ((1.0 - g) * f64::from(d[c]) + g * f64::from(w[c])).round() as u8;
                 Rgba([mix(0), mix(1), mix(2), d[3]])
             });
-            let every_wet = GrayImage::from_fn(n, n, |i, j| {
-                Luma([(255.0 * gamma(i as usize, j as usize)).round() as u8])
-            });
-            let (img, wetness) = leaf_texture_and_wetness(&world, k);
-            assert!(img == every, "leaf {k}");
-            assert!(wetness == every_wet, "leaf {k}'s wetness");
+            assert!(leaf_texture(&world, k) == every, "leaf {k}");
         }
         assert!(wet > 0, "no leaf got wet");
     }
