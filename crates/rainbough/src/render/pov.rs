@@ -552,8 +552,8 @@ mod tests {
 
     #[test]
     fn a_wet_leaf_texture_is_the_blend_of_every_cell() {
-        // The texture worked out on the maps' tiles only is the one worked
-        // out cell by cell, to the bit.
+        // The texture and the wetness worked out on the maps' tiles only
+        // are the ones worked out cell by cell, to the bit.
         let scene = builtin("default").unwrap();
         let mut world = World::build(&scene, "default").unwrap();
         for _ in 0..20 {
@@ -566,22 +566,26 @@ mod tests {
             let maps = world.leaves.maps(id);
             wet += usize::from(maps.tile_count() > 0);
             let n = tex.resolution() as u32;
-            let every = RgbaImage::from_fn(n, n, |i, j| {
-                let (i, j) = (i as usize, j as usize);
-                let g = if maps.height(i, j) > 0.0 {
+            let gamma = |i: usize, j: usize| {
+                if maps.height(i, j) > 0.0 {
                     1.0
                 } else {
                     f64::from(maps.wetness(i, j))
-                };
-                let (d, w) = (
-                    tex.dry.get_pixel(i as u32, j as u32),
-                    tex.wet.get_pixel(i as u32, j as u32),
-                );
+                }
+            };
+            let every = RgbaImage::from_fn(n, n, |i, j| {
+                let g = gamma(i as usize, j as usize);
+                let (d, w) = (tex.dry.get_pixel(i, j), tex.wet.get_pixel(i, j));
                 let mix =
                     |c: usize| ((1.0 - g) * f64::from(d[c]) + g * f64::from(w[c])).round() as u8;
                 Rgba([mix(0), mix(1), mix(2), d[3]])
             });
-            assert!(leaf_texture(&world, k) == every, "leaf {k}");
+            let every_wet = GrayImage::from_fn(n, n, |i, j| {
+                Luma([(255.0 * gamma(i as usize, j as usize)).round() as u8])
+            });
+            let (img, wetness) = leaf_texture_and_wetness(&world, k);
+            assert!(img == every, "leaf {k}");
+            assert!(wetness == every_wet, "leaf {k}'s wetness");
         }
         assert!(wet > 0, "no leaf got wet");
     }
