@@ -198,7 +198,7 @@ fn sphere(centre: DVec3, radius: f64, out: &mut (Vec<DVec3>, Vec<[u32; 3]>)) {
     }
 }
 
-const WATER: &str = "material { texture { pigment { rgbf <0.97,0.99,1.0,0.96> } finish { ambient 0 diffuse 0 specular 0.8 roughness 0.002 reflection { 0.02, 1.0 fresnel on } conserve_energy } } interior { ior 1.33 } }";
+const WATER: &str = "material { texture { pigment { rgbf <0.97,0.99,1.0,0.96> } finish { ambient 0 diffuse 0 specular 0.9 roughness 0.008 reflection { 0.02, 1.0 fresnel on } conserve_energy } } interior { ior 1.33 } }";
 
 /// The camera: the scene's position and target, or framed on the world's
 /// rest bounds; and its horizontal field of view, degrees.
@@ -394,7 +394,7 @@ pub fn write_frame(
         let texture = if lw.is_wet() {
             let name = format!("leaf_{k}_{frame:05}.png");
             let mask = format!("leaf_{k}_{frame:05}_wet.png");
-            let (png, wetness) = leaf_texture_and_wetness(world, k);
+            let (png, wetness) = leaf_texture_and_wetness(world, k, true);
             journal(&tex_dir.join(&name))?;
             write_png(&tex_dir.join(&name), &png)?;
             journal(&tex_dir.join(&mask))?;
@@ -473,13 +473,21 @@ pub fn write_frame(
 /// alpha, read from the leaf's maps ([`World::update_maps`]).
 #[must_use]
 pub fn leaf_texture(world: &World, k: usize) -> RgbaImage {
-    leaf_texture_and_wetness(world, k).0
+    leaf_texture_and_wetness(world, k, false).0
 }
 
 /// [`leaf_texture`] and the wetness `gamma` itself, as a grey image (255
-/// wet).
+/// wet). With `through_water`, the colour under the water itself (where
+/// the height map is above zero) is the dry layer's: a renderer that
+/// draws the drops as refracting bodies shows the leaf through them, and
+/// the darkening of eq. 10 belongs to the thin wet film they leave, not to
+/// the leaf seen through a drop.
 #[must_use]
-pub fn leaf_texture_and_wetness(world: &World, k: usize) -> (RgbaImage, GrayImage) {
+pub fn leaf_texture_and_wetness(
+    world: &World,
+    k: usize,
+    through_water: bool,
+) -> (RgbaImage, GrayImage) {
     let id = LeafId::new(k);
     let template = &world.templates[world.leaves[id].template];
     let tex = &template.textures;
@@ -501,14 +509,21 @@ pub fn leaf_texture_and_wetness(world: &World, k: usize) -> (RgbaImage, GrayImag
         }
     };
     let grey = |g: f64| Luma([(255.0 * g).round() as u8]);
+    let colour_g = |height: f32, wetness: f32| {
+        if through_water && height > 0.0 {
+            0.0
+        } else {
+            g(height, wetness)
+        }
+    };
     let mut wet = GrayImage::new(n as u32, n as u32);
     if tex.dry.dimensions() != (n as u32, n as u32) {
         let mut img = RgbaImage::new(n as u32, n as u32);
         for j in 0..n {
             for i in 0..n {
-                let gij = g(maps.height(i, j), maps.wetness(i, j));
-                img.put_pixel(i as u32, j as u32, texel(gij, i, j));
-                wet.put_pixel(i as u32, j as u32, grey(gij));
+                let (h, w) = (maps.height(i, j), maps.wetness(i, j));
+                img.put_pixel(i as u32, j as u32, texel(colour_g(h, w), i, j));
+                wet.put_pixel(i as u32, j as u32, grey(g(h, w)));
             }
         }
         return (img, wet);
@@ -518,9 +533,8 @@ pub fn leaf_texture_and_wetness(world: &World, k: usize) -> (RgbaImage, GrayImag
     // worked out.
     let mut img = tex.dry.clone();
     maps.for_each_cell(|i, j, height, wetness| {
-        let gij = g(height, wetness);
-        img.put_pixel(i as u32, j as u32, texel(gij, i, j));
-        wet.put_pixel(i as u32, j as u32, grey(gij));
+        img.put_pixel(i as u32, j as u32, texel(colour_g(height, wetness), i, j));
+        wet.put_pixel(i as u32, j as u32, grey(g(height, wetness)));
     });
     (img, wet)
 }
@@ -583,7 +597,7 @@ mod tests {
             let every_wet = GrayImage::from_fn(n, n, |i, j| {
                 Luma([(255.0 * gamma(i as usize, j as usize)).round() as u8])
             });
-            let (img, wetness) = leaf_texture_and_wetness(&world, k);
+            let (img, wetness) = leaf_texture_and_wetness(&world, k, false);
             assert!(img == every, "leaf {k}");
             assert!(wetness == every_wet, "leaf {k}'s wetness");
         }
