@@ -206,11 +206,7 @@ fn go(
         RenderArg::Gpu => renderer.is_some(),
         RenderArg::Povray | RenderArg::None => false,
     };
-    let options = RunOptions {
-        pov: render == RenderArg::Povray,
-        preview: drawn.then_some(size),
-        ..RunOptions::of_scene(&scene, out_dir.clone())
-    };
+    let options = run_options(render, &scene, &out_dir, drawn.then_some(size));
     let bar = progress_bar(
         world.frame_count(),
         "{bar:40} frame {pos}/{len}  {per_sec}  eta {eta}  {msg}",
@@ -341,6 +337,21 @@ fn afterwards(
     }
 }
 
+/// What the run writes: the scene's outputs, POV-Ray scenes for
+/// `--render povray`, preview frames of `preview` size.
+fn run_options(
+    render: RenderArg,
+    scene: &rainbough::scene::Scene,
+    out_dir: &Path,
+    preview: Option<(u32, u32)>,
+) -> RunOptions {
+    RunOptions {
+        pov: render == RenderArg::Povray,
+        preview,
+        ..RunOptions::of_scene(scene, out_dir.to_path_buf())
+    }
+}
+
 /// Above this many bytes a run says how much it will write.
 const WARN_DISK_BYTES: u64 = 10_000_000_000;
 
@@ -353,11 +364,7 @@ fn check_estimates(world: &World, args: &RunArgs, out_dir: &Path) -> anyhow::Res
         .size((scene.camera.width, scene.camera.height))?;
     let render = args.render;
     let drawn = matches!(render, RenderArg::Preview | RenderArg::Gpu);
-    let options = RunOptions {
-        pov: render == RenderArg::Povray,
-        preview: drawn.then_some(size),
-        ..RunOptions::of_scene(scene, out_dir.to_path_buf())
-    };
+    let options = run_options(render, scene, out_dir, drawn.then_some(size));
     let extras = Extras {
         video: (render != RenderArg::None && !args.pictures.no_video).then_some(size),
         plot_pngs: tools::available("ffmpeg"),
