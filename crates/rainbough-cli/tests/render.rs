@@ -167,12 +167,12 @@ fn the_preview_renderer_draws_every_frame_and_ffmpeg_makes_the_video() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// POV-Ray itself does not render a scene to the same bytes twice: two
-/// renders of one frame, even on one thread (`+WT1`), differ in a few
-/// pixels (seen here: up to 19 of 255 in one pixel, 0.005 % of a 160 x
-/// 120 frame, and a few levels in 0.01 % of pixels). Frames of shards are
-/// held to that spread with a margin: at most 0.5 % of the pixels differ
-/// at all, and at most 0.1 % by more than 16 levels.
+/// POV-Ray itself does not render a scene to the same bytes twice: the 7
+/// frames of this scene rendered twice at 160 x 120 on one job differed in
+/// one pixel of one frame by 16 levels of 255; shards against one render,
+/// one pixel by 19. Frames of shards are held to that spread with a
+/// margin: at most 0.5 % of the pixels differ at all, and at most 0.1 % by
+/// more than 16 levels.
 const POVRAY_SPREAD: (u8, f64, f64) = (16, 0.005, 0.001);
 
 /// The frames whose pixels differ between two renders by more than
