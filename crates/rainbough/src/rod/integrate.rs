@@ -43,7 +43,7 @@ use glam::{DMat3, DVec3};
 use serde::{Deserialize, Serialize};
 
 use super::solve::BlockLdl;
-use super::{RodError, RodRoot, RodSystem};
+use super::{RodError, RodId, RodRoot, RodSystem};
 
 /// The time integrator of a rod system.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -99,11 +99,20 @@ impl Integrator {
 pub struct StepStats {
     /// Substeps taken.
     pub substeps: u32,
-    /// Length of each substep, s.
+    /// Length of each substep (of the shortest, after a refinement), s.
     pub substep_dt: f64,
     /// Largest spring strain met, dimensionless.
     pub max_strain: f64,
+    /// Substeps that strained a spring past [`RodParams::max_strain`] and
+    /// were taken again as two of half the length (implicit integrators;
+    /// see [`RodSystem::step`]). Zero in a step that went as planned.
+    pub refined: u32,
 }
+
+/// Most halvings of an implicit substep that left a spring strained past
+/// the limit: 2^5 = 32 substeps in its place, before the step is called
+/// unstable.
+pub const MAX_REFINEMENTS: u32 = 5;
 
 /// Derived data that depend on the structure and the masses only.
 #[derive(Clone, Debug, Default)]
@@ -450,9 +459,10 @@ impl RodSystem {
             (1, dt)
         };
         let mut stats = StepStats {
-            substeps,
+            substeps: 0,
             substep_dt: h,
             max_strain: 0.0,
+            refined: 0,
         };
         let result = self.substeps(integrator, substeps, h, &mut stats);
         // Forces are for this step only, whether it succeeded or not.
@@ -468,20 +478,78 @@ impl RodSystem {
         stats: &mut StepStats,
     ) -> Result<(), RodError> {
         for k in 0..substeps {
-            let strain = match integrator {
-                Integrator::ExplicitEuler => self.explicit_substep(h, false),
-                Integrator::SymplecticEuler => self.explicit_substep(h, true),
-                Integrator::BackwardEuler => self.implicit_step(h)?,
-                Integrator::Bdf2 => self.bdf2_step(h)?,
+            let strain = if integrator.is_explicit() {
+                let strain = self.explicit_substep(h, integrator == Integrator::SymplecticEuler);
+                self.time += h;
+                stats.substeps += 1;
+                strain
+            } else {
+                self.implicit_substep(integrator, h, 0, stats)?
             };
             stats.max_strain = stats.max_strain.max(strain);
-            self.time += h;
             // A non-finite node shows in the springs' strain at once; the
             // full scan of every position and velocity runs every 16
             // substeps and at the end of the step.
             self.check_sane(strain, k % 16 == 15 || k + 1 == substeps)?;
         }
         Ok(())
+    }
+
+    /// One implicit substep of length `h`; returns the largest strain met.
+    ///
+    /// The implicit steps are linearised (one Newton iteration), which is
+    /// exact for small motions and stable at any step, but a node swept
+    /// through a large angle in one step, such as a small leaf spun by a
+    /// heavy drop on its edge, comes out stretched along the chord. A
+    /// substep that leaves a spring strained past
+    /// [`RodParams::max_strain`] is therefore taken again from where it
+    /// started as two substeps of `h / 2`, each refined in turn, up to
+    /// [`MAX_REFINEMENTS`] halvings; only then is the system called
+    /// unstable. A substep that stays within the limit is kept as it was,
+    /// so runs that never meet such a load are bit-identical with or
+    /// without the refinement.
+    fn implicit_substep(
+        &mut self,
+        integrator: Integrator,
+        h: f64,
+        depth: u32,
+        stats: &mut StepStats,
+    ) -> Result<f64, RodError> {
+        let mut start = std::mem::take(&mut self.scratch_rollback);
+        start.0.clone_from(&self.positions);
+        start.1.clone_from(&self.velocities);
+        let before = match integrator {
+            Integrator::Bdf2 => self.bdf2_step(h),
+            _ => self.implicit_step(h),
+        };
+        let after = match before {
+            Ok(_) => self.springs.max_strain(&self.positions),
+            Err(_) => f64::INFINITY,
+        };
+        let fits = after <= self.params.max_strain;
+        if fits || depth >= MAX_REFINEMENTS {
+            self.scratch_rollback = start;
+            let before = before?;
+            self.time += h;
+            stats.substeps += 1;
+            stats.substep_dt = stats.substep_dt.min(h);
+            // NaN, if any, goes on to `check_sane`.
+            return Ok(if after.is_nan() {
+                after
+            } else {
+                before.max(after)
+            });
+        }
+        // Back to the start, without BDF2's history (its next step is a
+        // backward Euler step at the new length).
+        self.positions.clone_from(&start.0);
+        self.velocities.clone_from(&start.1);
+        self.scratch_rollback = start;
+        self.cache.previous = None;
+        stats.refined += 1;
+        let first = self.implicit_substep(integrator, 0.5 * h, depth + 1, stats)?;
+        let second = self.implicit_substep(integrator, 0.5 * h, depth + 1, stats)?;
+        Ok(first.max(second))
     }
 
     /// What to try when a run blows up under the current integrator.
@@ -516,10 +584,13 @@ impl RodSystem {
             });
         }
         if strain > self.params.max_strain {
+            let (rod, length) = self.worst_spring_rod();
             return Err(RodError::Unstable {
                 time: self.time,
                 reason: format!(
-                    "a spring reached a strain of {:.0} % (limit {:.0} %) under {}; {}",
+                    "a spring of rod {} (length {:.3} m) reached a strain of {:.0} % (limit {:.0} %) under {}; {}",
+                    rod.0,
+                    length,
                     strain * 100.0,
                     self.params.max_strain * 100.0,
                     self.params.integrator.name(),
@@ -528,6 +599,22 @@ impl RodSystem {
             });
         }
         Ok(())
+    }
+
+    /// The rod holding the most strained spring now, and that rod's length
+    /// (m), for naming it in an error.
+    fn worst_spring_rod(&self) -> (RodId, f64) {
+        let (mut worst, mut spring) = (-1.0f64, 0);
+        for s in 0..self.springs.rest_length.len() {
+            let (a, b) = (self.springs.a[s] as usize, self.springs.b[s] as usize);
+            let rest = self.springs.rest_length[s];
+            let strain = ((self.positions[b] - self.positions[a]).length() - rest).abs() / rest;
+            if strain > worst {
+                (worst, spring) = (strain, s);
+            }
+        }
+        let rod = self.spring_rod[spring];
+        (rod, self.rods.get(rod.0 as usize).map_or(0.0, |r| r.length))
     }
 
     /// All forces at the current state into `f`; returns the largest strain.
@@ -854,5 +941,87 @@ mod tests {
         let r = residual(&mut sys, &v_ref, c);
         eprintln!("BDF2, h = {h:e}: relative residual {r:.2e}");
         assert!(r < 2e-3, "residual {r}");
+    }
+
+    /// A petiole (4.4 cm, radius 0.8 mm, 4 prisms) carrying a leaf-like
+    /// plate of 0.3 g, the plate and the petiole's tip ring spun about the
+    /// petiole's axis at `omega` rad/s, as a heavy drop on the edge of a
+    /// small leaf spins it.
+    fn spun_leaf(integrator: Integrator, omega: f64) -> RodSystem {
+        let mut cfg = CantileverConfig::new(CantileverMode::Freq, 4, integrator);
+        (cfg.length, cfg.radius) = (0.044, 0.8e-3);
+        let (mut sys, tip) = build_cantilever(&cfg).unwrap();
+        let ring = sys.ring_nodes(tip).unwrap().map(|n| n.0 as usize);
+        let centre = ring.iter().map(|&i| sys.positions[i]).sum::<DVec3>() / 3.0;
+        let axis = (centre - sys.positions[0]).normalize();
+        let side = axis.any_orthonormal_vector();
+        let plate = [
+            (centre + 0.03 * axis, 1e-4),
+            (centre + 0.015 * axis + 0.012 * side, 1e-4),
+            (centre + 0.015 * axis - 0.012 * side, 1e-4),
+        ];
+        let stiffest = sys.springs.stiffness.iter().copied().fold(0.0, f64::max);
+        let nodes = sys
+            .add_rigid_attachment(tip, RodId(0), &plate, 10.0 * stiffest)
+            .unwrap();
+        let x = sys.positions().to_vec();
+        let mut v = vec![DVec3::ZERO; x.len()];
+        for i in ring.into_iter().chain(nodes.iter().map(|n| n.0 as usize)) {
+            let arm = x[i] - centre;
+            v[i] = omega * axis.cross(arm - axis * arm.dot(axis));
+        }
+        sys.set_state(&x, &v).unwrap();
+        sys
+    }
+
+    #[test]
+    fn a_step_that_overstrains_a_spring_is_taken_again_in_halves() {
+        // A plate spun at 1500 rad/s turns through 6 rad in one step of
+        // 1/240 s (the tree's step): one linearised step stretches it
+        // along the chords, past the 50 % limit. Refined, the step goes
+        // through, ends within the limit, and (being implicit) takes
+        // energy out rather than putting it in. Measured against 64 plain
+        // steps of h / 64 (which never refine): the plate's corner ends
+        // 1.6 cm from there after a travel of 2 cm, so the motion of such
+        // a step is robust but not accurate; what the refinement buys is a
+        // run that goes on.
+        let (h, omega) = (1.0 / 240.0, 1500.0);
+        for integrator in [Integrator::BackwardEuler, Integrator::Bdf2] {
+            let mut coarse = spun_leaf(integrator, omega);
+            let before = coarse.energy().total();
+            let stats = coarse.step(h).unwrap();
+            let mut fine = spun_leaf(integrator, omega);
+            let mut fine_refined = 0;
+            for _ in 0..64 {
+                fine_refined += fine.step(h / 64.0).unwrap().refined;
+            }
+            let strain = coarse.springs.max_strain(coarse.positions());
+            let after = coarse.energy().total();
+            let x0 = spun_leaf(integrator, omega).positions().to_vec();
+            let n = x0.len();
+            let travel = (fine.positions[n - 1] - x0[n - 1]).length();
+            let gap = (coarse.positions[n - 1] - fine.positions[n - 1]).length();
+            eprintln!(
+                "{}: {} refinements, {} substeps, strain {strain:.3}, energy {before:.3e} -> {after:.3e} J, \
+                 plate corner travel {travel:.2e} m, gap to the fine run {gap:.2e} m",
+                integrator.name(),
+                stats.refined,
+                stats.substeps
+            );
+            assert!(stats.refined > 0, "the step was not refined");
+            assert_eq!(fine_refined, 0, "the fine steps refined");
+            assert!(strain <= coarse.params.max_strain, "strain {strain}");
+            assert!(after <= before, "energy {before} -> {after}");
+        }
+    }
+
+    #[test]
+    fn a_step_within_the_limit_is_not_refined() {
+        // The swinging cantilever at a frame-size step: nothing to refine.
+        let mut sys = swinging(Integrator::Bdf2);
+        for _ in 0..10 {
+            let stats = sys.step(1.0 / 30.0).unwrap();
+            assert_eq!((stats.refined, stats.substeps), (0, 1));
+        }
     }
 }

@@ -337,6 +337,9 @@ pub struct RodSystem {
     scratch_forces: Vec<DVec3>,
     scratch_frames: Vec<Frame>,
     scratch_positions: Vec<DVec3>,
+    /// Positions and velocities at the start of an implicit substep, for
+    /// taking it again in halves.
+    scratch_rollback: (Vec<DVec3>, Vec<DVec3>),
     // Derived data, rebuilt when the structure or the masses change.
     cache: integrate::Cache,
 }
@@ -369,6 +372,7 @@ impl RodSystem {
             spring_rod: Vec::new(),
             scratch_forces: Vec::new(),
             scratch_positions: Vec::new(),
+            scratch_rollback: (Vec::new(), Vec::new()),
             scratch_frames: Vec::new(),
             cache: integrate::Cache::default(),
         })

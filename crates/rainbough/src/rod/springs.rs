@@ -107,6 +107,18 @@ impl SpringSet {
         max_strain
     }
 
+    /// The largest strain `|l - l0| / l0` of any spring at positions `x`.
+    #[must_use]
+    pub fn max_strain(&self, x: &[DVec3]) -> f64 {
+        let mut max_strain = 0.0f64;
+        for s in 0..self.len() {
+            let l = (x[self.b[s] as usize] - x[self.a[s] as usize]).length();
+            let l0 = self.rest_length[s];
+            max_strain = max_strain.max((l - l0).abs() / l0);
+        }
+        max_strain
+    }
+
     /// The stiffness block `K_e` of spring `s` (the derivative of the force
     /// on `b` by the position of `a`), with the geometric part dropped under
     /// compression so that the implicit system stays positive definite
