@@ -7,7 +7,9 @@
 //! The impls live here, in one table, rather than beside each enum, so that
 //! the whole set can be read (and checked) at once. Each `name` is an
 //! exhaustive match (or the enum's own), so a new variant does not compile
-//! until it has a name; `ALL` is the list to extend beside it.
+//! until it has a name; `ALL` is the list to extend beside it. Like
+//! [`crate::error`], this module sits above the subsystems whose enums it
+//! names, and nothing in the library depends on it.
 
 use crate::bench::rod::CantileverMode;
 use crate::mesh::pieces::PiecePolicy;
@@ -83,11 +85,7 @@ impl Named for UpAxis {
 impl Named for Unit {
     const ALL: &'static [Self] = &[Self::M, Self::Cm, Self::Mm];
     fn name(self) -> &'static str {
-        match self {
-            Self::M => "m",
-            Self::Cm => "cm",
-            Self::Mm => "mm",
-        }
+        Unit::name(self)
     }
 }
 

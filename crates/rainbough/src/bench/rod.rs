@@ -18,7 +18,7 @@
 //! [`STATIC_DAMPING_RATIO`] (it changes the way to rest, not the rest).
 //! Only the integration loop is timed.
 
-use crate::error::ParamError;
+use crate::param::ParamError;
 use std::f64::consts::PI;
 use std::time::Instant;
 

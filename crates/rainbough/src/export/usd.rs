@@ -24,7 +24,7 @@ use glam::{DMat4, DQuat, DVec3};
 
 use crate::export::gltf::{BARK_COLOUR, BARK_ROUGHNESS, WATER_IOR, look_rotation, png_bytes};
 use crate::export::recording::{DropSphere, Recording};
-use crate::export::{ExportError, Journal, write_atomic};
+use crate::files::{ExportError, Journal, write_atomic};
 use crate::world::World;
 
 /// The folder of the stage's textures, relative to the stage.

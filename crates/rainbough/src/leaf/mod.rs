@@ -22,7 +22,7 @@
 
 mod texture;
 
-use crate::error::{ParamError, check, positive};
+use crate::param::{ParamError, check, positive};
 use std::path::{Path, PathBuf};
 
 use glam::{DMat3, DQuat, DVec3};

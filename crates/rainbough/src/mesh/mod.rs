@@ -109,6 +109,16 @@ pub enum Unit {
 }
 
 impl Unit {
+    /// Its name in scene files and on the command line: `m`, `cm`, `mm`.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::M => "m",
+            Self::Cm => "cm",
+            Self::Mm => "mm",
+        }
+    }
+
     /// Metres per file unit.
     #[must_use]
     pub fn metres(self) -> f64 {

@@ -1,7 +1,7 @@
 //! The rain's parameters (the scene's `[rain]` table) and its model
 //! choices: schedule, drag, drop sizes, spawn area, scripted drops.
 
-use crate::error::{ParamError, check, non_negative, share};
+use crate::param::{ParamError, check, non_negative, share};
 use serde::{Deserialize, Serialize};
 
 use super::drag;

@@ -8,7 +8,7 @@
 use glam::DVec3;
 
 use super::{DropSizes, MM_PER_H, Rain, RainParams, Schedule, mean_volume};
-use crate::error::ParamError;
+use crate::param::ParamError;
 
 /// The spread of a held rate, s: the normal curve `exp(-z^2 / 2)` with
 /// `z = (t - now) / 1e12` stays within 1e-12 of its peak for the next

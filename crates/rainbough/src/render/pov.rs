@@ -27,7 +27,7 @@ use std::path::{Path, PathBuf};
 use glam::{DVec2, DVec3};
 use image::{GrayImage, Luma, Rgba, RgbaImage};
 
-use crate::export::{ExportError, Journal, write_atomic};
+use crate::files::{ExportError, Journal, write_atomic};
 use crate::water::drop::sphere_radius;
 use crate::water::{DropState, surface};
 use crate::world::{LeafId, World};

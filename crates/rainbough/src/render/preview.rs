@@ -425,7 +425,7 @@ pub fn write_frame(
     path: &std::path::Path,
     width: u32,
     height: u32,
-) -> Result<(), crate::export::ExportError> {
+) -> Result<(), crate::files::ExportError> {
     write_image(&render_frame(world, width, height), path)
 }
 
@@ -433,17 +433,17 @@ pub fn write_frame(
 pub fn write_image(
     img: &RgbImage,
     path: &std::path::Path,
-) -> Result<(), crate::export::ExportError> {
+) -> Result<(), crate::files::ExportError> {
     let mut bytes = Vec::new();
     img.write_to(
         &mut std::io::Cursor::new(&mut bytes),
         image::ImageFormat::Png,
     )
-    .map_err(|e| crate::export::ExportError {
+    .map_err(|e| crate::files::ExportError {
         path: path.display().to_string(),
         reason: std::io::Error::other(e),
     })?;
-    crate::export::write_atomic(path, &bytes)
+    crate::files::write_atomic(path, &bytes)
 }
 
 /// The software preview as a [`super::FrameRenderer`].

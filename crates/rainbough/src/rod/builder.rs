@@ -7,7 +7,7 @@
 //! frustum half onto each of its rings, and creates the springs with the
 //! constants derived in [`super::material`].
 
-use crate::error::ParamError;
+use crate::param::ParamError;
 use glam::{DQuat, DVec3};
 use serde::{Deserialize, Serialize};
 

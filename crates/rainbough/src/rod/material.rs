@@ -57,7 +57,7 @@
 //! rod's own torsional vibration frequencies; a leaf's inertia usually
 //! dominates those.
 
-use crate::error::ParamError;
+use crate::param::ParamError;
 use serde::{Deserialize, Serialize};
 
 use super::RodError;

@@ -27,7 +27,7 @@ pub mod sag_free;
 mod solve;
 pub mod springs;
 
-use crate::error::ParamError;
+use crate::param::ParamError;
 use glam::{DMat3, DQuat, DVec3};
 use serde::{Deserialize, Serialize};
 

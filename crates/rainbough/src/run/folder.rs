@@ -14,7 +14,7 @@ use std::path::{Component, Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::export::{ExportError, write_atomic};
+use crate::files::{ExportError, write_atomic};
 
 /// The manifest's file name.
 pub const MANIFEST_FILE: &str = "run.json";

@@ -18,7 +18,8 @@ use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
 use crate::export::recording::Recording;
-use crate::export::{ExportError, world_obj};
+use crate::export::world_obj;
+use crate::files::ExportError;
 use crate::scene::ResolvedModel;
 use crate::water::{WaterEvents, WaterLedger};
 use crate::world::{StageTimings, World, WorldCounts, WorldError};

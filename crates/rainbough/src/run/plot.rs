@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use plotters::prelude::*;
 
 use super::RunSummary;
-use crate::export::{ExportError, write_atomic};
+use crate::files::{ExportError, write_atomic};
 
 const COLOURS: [RGBColor; 8] = [
     RGBColor(31, 119, 180),

@@ -13,9 +13,9 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{ParamError, check, non_negative, positive};
 use crate::leaf::LeafParams;
 use crate::mesh::MeshImport;
+use crate::param::{ParamError, check, non_negative, positive};
 use crate::rain::{DragModel, RainParams, Schedule};
 use crate::rod::{DampingModel, Integrator, RodMaterial};
 use crate::skeleton::SkeletonParams;

@@ -16,7 +16,7 @@ mod kmeans;
 pub mod procedural;
 pub mod skin;
 
-use crate::error::ParamError;
+use crate::param::ParamError;
 use glam::DVec3;
 use rand::SeedableRng;
 use rand_pcg::Pcg64;

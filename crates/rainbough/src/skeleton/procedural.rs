@@ -2,7 +2,7 @@
 //! child branches, and petioles placed by phyllotaxis; and the bark mesh of
 //! any set of rods, as tubes skinned ring by ring.
 
-use crate::error::ParamError;
+use crate::param::ParamError;
 use glam::{DQuat, DVec3};
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64;

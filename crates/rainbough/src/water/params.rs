@@ -2,7 +2,7 @@
 //! model choices for it: what holds a drop at rest, and how water presses
 //! on a leaf.
 
-use crate::error::{ParamError, check, non_negative, positive};
+use crate::param::{ParamError, check, non_negative, positive};
 use serde::{Deserialize, Serialize};
 
 /// Pressure of water on a leaf (SPEC.md section 6).

@@ -192,7 +192,7 @@ fn unit_hint(scene: &Scene, points: &[glam::DVec3]) -> Option<String> {
     if !size.is_finite() || (PLAUSIBLE_SIZE.0..=PLAUSIBLE_SIZE.1).contains(&size) {
         return None;
     }
-    let unit = crate::names::Named::name(mesh.import.unit);
+    let unit = mesh.import.unit.name();
     Some(format!(
         "the branch of {} is {size:.3e} m across read in {unit} (branch.source.mesh.import.unit, \
          or --unit); if the file is in another unit (m, cm, mm), give that one",

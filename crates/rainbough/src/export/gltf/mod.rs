@@ -31,7 +31,7 @@ use json::validation::Checked::Valid;
 use json::validation::USize64;
 
 use crate::export::recording::{Recording, rest_joint_frames};
-use crate::export::{ExportError, write_atomic};
+use crate::files::{ExportError, write_atomic};
 use crate::rod::RingId;
 use crate::world::World;
 
