@@ -79,6 +79,10 @@ fn no_cycle_among_the_top_level_modules() {
         .collect();
     let mut deps: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
     for p in &files {
+        // A `tests.rs` is a test module in a file of its own.
+        if p.file_name().is_some_and(|n| n == "tests.rs") {
+            continue;
+        }
         let m = module_of(p);
         let text = std::fs::read_to_string(p).unwrap();
         for d in crate_paths(&code(&text)) {

@@ -3,7 +3,7 @@
 //! its line of sight, starting from the scene's camera.
 
 use glam::DVec3;
-use rainbough::render::preview::ViewCamera;
+use rainbough::render::ViewCamera;
 
 /// The steepest pitch, degrees: at 90 the line of sight is vertical and
 /// the picture's right (line of sight x up) is undefined.

@@ -21,8 +21,8 @@ use std::thread::JoinHandle;
 use std::time::Instant;
 
 use anyhow::Context as _;
+use rainbough::render::ViewCamera;
 use rainbough::render::gpu::{GpuError, GpuFrame, GpuPreview, Layers, adapter_name};
-use rainbough::render::preview::ViewCamera;
 use rainbough::render::tools;
 use rainbough::scene::Scene;
 use rainbough::world::World;

@@ -389,7 +389,7 @@ pub fn write_usda(
         instancer(t, "rain", frames, &rec.rain);
 
         // The camera: USD cameras look down -z with y up, as glTF's.
-        let (eye, look, fov_deg) = crate::render::pov::camera_pose(world);
+        let (eye, look, fov_deg) = crate::render::frame::camera_pose(world);
         let cam = &world.scene.camera;
         let aspect = f64::from(cam.width) / f64::from(cam.height.max(1));
         let size = (world.rest_bounds().1 - world.rest_bounds().0)

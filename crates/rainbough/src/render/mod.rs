@@ -12,6 +12,7 @@ pub trait FrameRenderer {
     ) -> Result<image::RgbImage, String>;
 }
 
+pub mod frame;
 #[cfg(feature = "gpu")]
 pub mod gpu;
 pub mod pov;
@@ -23,6 +24,7 @@ use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
+pub use frame::{FrameScene, ViewCamera, WaterLook};
 use pov::Quality;
 use tools::ToolError;
 

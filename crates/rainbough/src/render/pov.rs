@@ -24,13 +24,12 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use glam::{DVec2, DVec3};
-use image::{GrayImage, Luma, Rgba, RgbaImage};
+use glam::DVec3;
 
+use super::frame::{FrameScene, WaterLook, camera_pose};
 use crate::files::{ExportError, Journal, write_atomic};
 use crate::water::drop::sphere_radius;
-use crate::water::{DropState, surface};
-use crate::world::{LeafId, World};
+use crate::world::World;
 
 /// How hard POV-Ray works.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -109,112 +108,7 @@ fn mesh2(
     let _ = writeln!(out, "  {material}\n}}");
 }
 
-/// A spherical cap of a drop on a leaf as triangles in the leaf frame:
-/// base at `point`, axis `normal`, tangent `t1`, contact angle `theta`,
-/// height scaled by `omega`.
-fn cap(
-    point: DVec3,
-    t1: DVec3,
-    normal: DVec3,
-    volume: f64,
-    theta: f64,
-    omega: f64,
-    out: &mut (Vec<DVec3>, Vec<[u32; 3]>),
-) {
-    let r = sphere_radius(volume, theta);
-    let t1 = (t1 - normal * t1.dot(normal)).normalize_or(DVec3::X);
-    let t2 = normal.cross(t1);
-    let (rings, segments) = (6, 16);
-    let base = out.0.len() as u32;
-    out.0.push(point + normal * omega * r * (1.0 - theta.cos()));
-    for k in 1..=rings {
-        let phi = theta * k as f64 / rings as f64;
-        for s in 0..segments {
-            let psi = std::f64::consts::TAU * s as f64 / segments as f64;
-            let radial = r * phi.sin();
-            let h = r * (phi.cos() - theta.cos());
-            out.0
-                .push(point + (t1 * psi.cos() + t2 * psi.sin()) * radial + normal * omega * h);
-        }
-    }
-    let at = |k: u32, s: u32| base + 1 + (k - 1) * segments + s % segments;
-    for s in 0..segments {
-        out.1.push([base, at(1, s), at(1, s + 1)]);
-    }
-    for k in 1..rings {
-        for s in 0..segments {
-            let (a, b, c, d) = (at(k, s), at(k, s + 1), at(k + 1, s), at(k + 1, s + 1));
-            out.1.push([a, c, d]);
-            out.1.push([a, d, b]);
-        }
-    }
-    // A closed drop whose base sits a hair below the blade: light
-    // refracted through the cap meets the leaf inside the water, as on a
-    // real leaf (a base of water over air would reflect it back up,
-    // totally, past 49 degrees, and the drop would look silver).
-    let sunk = point - normal * CAP_SINK;
-    let first_rim = out.0.len() as u32;
-    for s in 0..segments {
-        let p = out.0[at(rings, s) as usize];
-        out.0.push(p - normal * CAP_SINK);
-    }
-    let rim = |s: u32| first_rim + s % segments;
-    for s in 0..segments {
-        let (a, b) = (at(rings, s), at(rings, s + 1));
-        out.1.push([a, rim(s), rim(s + 1)]);
-        out.1.push([a, rim(s + 1), b]);
-    }
-    let centre = out.0.len() as u32;
-    out.0.push(sunk);
-    for s in 0..segments {
-        out.1.push([centre, rim(s + 1), rim(s)]);
-    }
-}
-
-/// How far below the blade a drop's base sits, m.
-const CAP_SINK: f64 = 3e-5;
-
-/// A sphere of `radius` at `centre` as triangles.
-fn sphere(centre: DVec3, radius: f64, out: &mut (Vec<DVec3>, Vec<[u32; 3]>)) {
-    let (rings, segments) = (8u32, 16u32);
-    let base = out.0.len() as u32;
-    for k in 0..=rings {
-        let phi = std::f64::consts::PI * f64::from(k) / f64::from(rings);
-        for s in 0..segments {
-            let psi = std::f64::consts::TAU * f64::from(s) / f64::from(segments);
-            out.0.push(
-                centre
-                    + radius * DVec3::new(phi.sin() * psi.cos(), phi.sin() * psi.sin(), phi.cos()),
-            );
-        }
-    }
-    let at = |k: u32, s: u32| base + k * segments + s % segments;
-    for k in 0..rings {
-        for s in 0..segments {
-            let (a, b, c, d) = (at(k, s), at(k, s + 1), at(k + 1, s), at(k + 1, s + 1));
-            out.1.push([a, c, d]);
-            out.1.push([a, d, b]);
-        }
-    }
-}
-
 const WATER: &str = "material { texture { pigment { rgbf <0.97,0.99,1.0,0.96> } finish { ambient 0 diffuse 0 specular 0.9 roughness 0.008 reflection { 0.02, 1.0 fresnel on } conserve_energy } } interior { ior 1.33 } }";
-
-/// The camera: the scene's position and target, or framed on the world's
-/// rest bounds; and its horizontal field of view, degrees.
-#[must_use]
-pub fn camera_pose(world: &World) -> (DVec3, DVec3, f64) {
-    let (lo, hi) = world.rest_bounds();
-    let centre = 0.5 * (lo + hi);
-    let size = (hi - lo).length().max(0.05);
-    let cam = &world.scene.camera;
-    let look = cam.look_at.map_or(centre, DVec3::from_array);
-    let position = cam.position.map_or(
-        centre + DVec3::new(0.35, -1.3, 0.55) * size,
-        DVec3::from_array,
-    );
-    (position, look, cam.fov_deg)
-}
 
 fn camera(world: &World) -> String {
     let (position, look, fov) = camera_pose(world);
@@ -236,39 +130,6 @@ fn camera(world: &World) -> String {
         pv(look),
         fov
     )
-}
-
-/// The water on leaf `k` as triangles in world coordinates: a cap of each
-/// drop and tail sub-drop, a sphere of each hanging drop.
-#[must_use]
-pub fn leaf_water_mesh(world: &World, k: usize) -> (Vec<DVec3>, Vec<[u32; 3]>) {
-    let id = LeafId::new(k);
-    let leaf = &world.leaves[id];
-    let template = &world.templates[leaf.template];
-    let lw = world.leaves.water(id);
-    let water = &world.scene.water;
-    let theta = water.theta();
-    let f = leaf.frame(&world.rods);
-    let mut tris = (Vec::new(), Vec::new());
-    for d in &lw.drops {
-        let (point, px, _, normal) = surface(template, d.position);
-        if d.state == DropState::Hanging {
-            let r = (3.0 * d.volume / (4.0 * std::f64::consts::PI)).cbrt();
-            let down = f.rotation.inverse() * world.scene_gravity().normalize_or(-DVec3::Z);
-            sphere(point + down * r * 0.8, r, &mut tris);
-            continue;
-        }
-        for (q, v) in lw.with_tail(water, d) {
-            let (p, tx, _, n) = if q == d.position {
-                (point, px, DVec3::ZERO, normal)
-            } else {
-                surface(template, DVec2::new(q.x, q.y))
-            };
-            cap(p, tx, n, v, theta, water.height_scale, &mut tris);
-        }
-    }
-    let world_pts: Vec<DVec3> = tris.0.iter().map(|p| f.transform_point(*p)).collect();
-    (world_pts, tris.1)
 }
 
 /// Writes the current frame's scene (`frame_NNNNN.pov`) and the leaf
@@ -351,19 +212,18 @@ pub fn write_frame(
         0.05 * size.max(0.2)
     );
     // Bark and file foliage.
-    let (mut bark, mut foliage) = (Vec::new(), Vec::new());
-    world.deformed_bark(&mut bark, &mut foliage);
+    let scene = FrameScene::of(world, WaterLook::Clear);
     mesh2(
         &mut s,
-        &bark,
+        &scene.bark,
         None,
         &world.bark.triangles,
         "texture { pigment { color rgb <0.32,0.22,0.14> } normal { bumps 0.3 scale 0.002 } finish { diffuse 0.7 specular 0.08 roughness 0.05 } }",
     );
-    if !foliage.is_empty() {
+    if !scene.foliage.is_empty() {
         mesh2(
             &mut s,
-            &foliage,
+            &scene.foliage,
             None,
             &world.foliage.triangles,
             "texture { pigment { color rgb <0.2,0.4,0.12> } finish { diffuse 0.7 } }",
@@ -376,11 +236,9 @@ pub fn write_frame(
     // darkens the colour. The vein relief of the leaf's normal map bumps
     // the surface.
     let tex_dir = dir.join("tex");
-    let mut leaf_pos = Vec::new();
-    for (k, leaf) in world.leaves.iter().enumerate() {
-        let template = &world.templates[leaf.template];
-        let lw = world.leaves.water(LeafId::new(k));
-        let relief = format!("kind_{}_relief.png", leaf.template);
+    for (k, paint) in scene.leaves.iter().enumerate() {
+        let template = &world.templates[paint.template];
+        let relief = format!("kind_{}_relief.png", paint.template);
         let relief_path = tex_dir.join(&relief);
         if !relief_path.exists() {
             journal(&relief_path)?;
@@ -391,14 +249,13 @@ pub fn write_frame(
         );
         let dry_finish = "finish { diffuse 0.7, 0.35 specular 0.12 roughness 0.04 }";
         let wet_finish = "finish { diffuse 0.6, 0.3 specular 0.55 roughness 0.006 reflection { 0.0, 0.06 fresnel on } }";
-        let texture = if lw.is_wet() {
+        let texture = if let Some(wet) = &paint.wet {
             let name = format!("leaf_{k}_{frame:05}.png");
             let mask = format!("leaf_{k}_{frame:05}_wet.png");
-            let (png, wetness) = leaf_texture_and_wetness(world, k, true);
             journal(&tex_dir.join(&name))?;
-            write_png(&tex_dir.join(&name), &png)?;
+            write_png(&tex_dir.join(&name), &wet.colour)?;
             journal(&tex_dir.join(&mask))?;
-            write_png(&tex_dir.join(&mask), &wetness)?;
+            write_png(&tex_dir.join(&mask), &wet.wetness)?;
             // Every texture of a texture_map maps on its own.
             let pigment = format!(
                 "pigment {{ uv_mapping image_map {{ png \"tex/{name}\" interpolate 2 }} }}"
@@ -407,7 +264,7 @@ pub fn write_frame(
                 "texture {{ uv_mapping image_pattern {{ png \"tex/{mask}\" interpolate 2 }} texture_map {{ [0 {pigment} {bump} {dry_finish}] [1 {pigment} {bump} {wet_finish}] }} }} double_illuminate"
             )
         } else {
-            let name = format!("kind_{}_dry.png", leaf.template);
+            let name = format!("kind_{}_dry.png", paint.template);
             let path = tex_dir.join(&name);
             if !path.exists() {
                 journal(&path)?;
@@ -417,33 +274,30 @@ pub fn write_frame(
                 "texture {{ uv_mapping pigment {{ image_map {{ png \"tex/{name}\" interpolate 2 }} }} {bump} {dry_finish} }} double_illuminate"
             )
         };
-        leaf.world_mesh(&world.rods, template, &mut leaf_pos);
         mesh2(
             &mut s,
-            &leaf_pos,
+            &paint.positions,
             Some(&template.mesh.uvs),
             &template.mesh.triangles,
             &texture,
         );
-        if lw.drops.is_empty() {
+        let (points, triangles) = &paint.water;
+        if triangles.is_empty() {
             continue;
         }
-        let (world_pts, tris) = leaf_water_mesh(world, k);
         mesh2(
             &mut s,
-            &world_pts,
+            points,
             None,
-            &tris,
+            triangles,
             &format!("{WATER} #if (Photons) photons {{ target refraction on reflection on }} #end"),
         );
     }
     // Falling rain as streaks.
-    let drops = &world.rain.drops;
-    if !drops.is_empty() {
+    if !scene.streaks.is_empty() {
         s.push_str("union {\n");
-        let shutter = world.scene.rain.shutter;
-        for i in 0..drops.len() {
-            let (a, b, r) = drops.streak(i, shutter);
+        for streak in &scene.streaks {
+            let (a, b, r) = (streak.tail, streak.head, streak.radius);
             // A wedge: as wide as the drop at its head, nothing at the
             // tail, the motion blur of a drop over the shutter time.
             // Half the drop's radius: a falling drop is a blur of light
@@ -468,77 +322,6 @@ pub fn write_frame(
     Ok(path)
 }
 
-/// Leaf `k`'s colour as of the last frame: dry and wet layers blended by
-/// the wetness `gamma` of each texel (1 under a drop), the outline as
-/// alpha, read from the leaf's maps ([`World::update_maps`]).
-#[must_use]
-pub fn leaf_texture(world: &World, k: usize) -> RgbaImage {
-    leaf_texture_and_wetness(world, k, false).0
-}
-
-/// [`leaf_texture`] and the wetness `gamma` itself, as a grey image (255
-/// wet). With `through_water`, the colour under the water itself (where
-/// the height map is above zero) is the dry layer's: a renderer that
-/// draws the drops as refracting bodies shows the leaf through them, and
-/// the darkening of eq. 10 belongs to the thin wet film they leave, not to
-/// the leaf seen through a drop.
-#[must_use]
-pub fn leaf_texture_and_wetness(
-    world: &World,
-    k: usize,
-    through_water: bool,
-) -> (RgbaImage, GrayImage) {
-    let id = LeafId::new(k);
-    let template = &world.templates[world.leaves[id].template];
-    let tex = &template.textures;
-    let n = tex.resolution();
-    let maps = world.leaves.maps(id);
-    let texel = |g: f64, i: usize, j: usize| {
-        let (d, w) = (
-            tex.dry.get_pixel(i as u32, j as u32),
-            tex.wet.get_pixel(i as u32, j as u32),
-        );
-        let mix = |c: usize| ((1.0 - g) * f64::from(d[c]) + g * f64::from(w[c])).round() as u8;
-        Rgba([mix(0), mix(1), mix(2), d[3]])
-    };
-    let g = |height: f32, wetness: f32| {
-        if height > 0.0 {
-            1.0
-        } else {
-            f64::from(wetness)
-        }
-    };
-    let grey = |g: f64| Luma([(255.0 * g).round() as u8]);
-    let colour_g = |height: f32, wetness: f32| {
-        if through_water && height > 0.0 {
-            0.0
-        } else {
-            g(height, wetness)
-        }
-    };
-    let mut wet = GrayImage::new(n as u32, n as u32);
-    if tex.dry.dimensions() != (n as u32, n as u32) {
-        let mut img = RgbaImage::new(n as u32, n as u32);
-        for j in 0..n {
-            for i in 0..n {
-                let (h, w) = (maps.height(i, j), maps.wetness(i, j));
-                img.put_pixel(i as u32, j as u32, texel(colour_g(h, w), i, j));
-                wet.put_pixel(i as u32, j as u32, grey(g(h, w)));
-            }
-        }
-        return (img, wet);
-    }
-    // Outside the maps' tiles the leaf is dry, and a dry texel mixes to
-    // the dry texture's exactly (1 d + 0 w = d): only the tiles are
-    // worked out.
-    let mut img = tex.dry.clone();
-    maps.for_each_cell(|i, j, height, wetness| {
-        img.put_pixel(i as u32, j as u32, texel(colour_g(height, wetness), i, j));
-        wet.put_pixel(i as u32, j as u32, grey(g(height, wetness)));
-    });
-    (img, wet)
-}
-
 /// Writes an image (colour or grey) as PNG, atomically.
 fn write_png<P: image::PixelWithColorType>(
     path: &Path,
@@ -557,50 +340,4 @@ where
         reason: std::io::Error::other(e),
     })?;
     write_atomic(path, &bytes)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::scene::builtin::builtin;
-
-    #[test]
-    fn a_wet_leaf_texture_is_the_blend_of_every_cell() {
-        // The texture and the wetness worked out on the maps' tiles only
-        // are the ones worked out cell by cell, to the bit.
-        let scene = builtin("default").unwrap();
-        let mut world = World::build(&scene, "default").unwrap();
-        for _ in 0..20 {
-            world.step_frame().unwrap();
-        }
-        let mut wet = 0;
-        for k in 0..world.leaves.len() {
-            let id = LeafId::new(k);
-            let tex = &world.templates[world.leaves[id].template].textures;
-            let maps = world.leaves.maps(id);
-            wet += usize::from(maps.tile_count() > 0);
-            let n = tex.resolution() as u32;
-            let gamma = |i: usize, j: usize| {
-                if maps.height(i, j) > 0.0 {
-                    1.0
-                } else {
-                    f64::from(maps.wetness(i, j))
-                }
-            };
-            let every = RgbaImage::from_fn(n, n, |i, j| {
-                let g = gamma(i as usize, j as usize);
-                let (d, w) = (tex.dry.get_pixel(i, j), tex.wet.get_pixel(i, j));
-                let mix =
-                    |c: usize| ((1.0 - g) * f64::from(d[c]) + g * f64::from(w[c])).round() as u8;
-                Rgba([mix(0), mix(1), mix(2), d[3]])
-            });
-            let every_wet = GrayImage::from_fn(n, n, |i, j| {
-                Luma([(255.0 * gamma(i as usize, j as usize)).round() as u8])
-            });
-            let (img, wetness) = leaf_texture_and_wetness(&world, k, false);
-            assert!(img == every, "leaf {k}");
-            assert!(wetness == every_wet, "leaf {k}'s wetness");
-        }
-        assert!(wet > 0, "no leaf got wet");
-    }
 }

@@ -10,118 +10,8 @@
 use glam::DVec3;
 use image::{Rgb, RgbImage, RgbaImage};
 
-use super::pov::{camera_pose, leaf_texture, leaf_water_mesh};
-use crate::world::{LeafId, World};
-
-/// Where a picture is taken from: the eye, the point looked at, and the
-/// horizontal field of view; up is +z. The renderers start from the
-/// scene's ([`ViewCamera::of_scene`]); the viewer moves it.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ViewCamera {
-    /// The eye, m.
-    pub eye: DVec3,
-    /// The point looked at, m.
-    pub target: DVec3,
-    /// Horizontal field of view, degrees.
-    pub fov_deg: f64,
-}
-
-impl ViewCamera {
-    /// The scene's camera (`[camera]`, or the framing of the scene's
-    /// bounds it defaults to), as POV-Ray gets it.
-    #[must_use]
-    pub fn of_scene(world: &World) -> Self {
-        let (eye, target, fov_deg) = camera_pose(world);
-        Self {
-            eye,
-            target,
-            fov_deg,
-        }
-    }
-
-    /// The view ray (origin, unit direction) through the point `(x, y)`
-    /// of a `width` x `height` picture, in pixels from its top left corner.
-    #[must_use]
-    pub fn ray(&self, x: f64, y: f64, width: u32, height: u32) -> (DVec3, DVec3) {
-        let c = Camera::looking(self, (DVec3::ZERO, DVec3::ONE), width, height);
-        let sx = (x / c.width * 2.0 - 1.0) * c.tan_h;
-        let sy = (1.0 - y / c.height * 2.0) * c.tan_v;
-        (self.eye, (c.forward + c.right * sx + c.up * sy).normalize())
-    }
-}
-
-/// The scene's camera as both preview renderers use it.
-pub(crate) struct Camera {
-    pub(crate) eye: DVec3,
-    pub(crate) right: DVec3,
-    pub(crate) up: DVec3,
-    pub(crate) forward: DVec3,
-    pub(crate) tan_h: f64,
-    pub(crate) tan_v: f64,
-    pub(crate) near: f64,
-    width: f64,
-    height: f64,
-}
-
-impl Camera {
-    pub(crate) fn new(world: &World, width: u32, height: u32) -> Self {
-        Self::looking(
-            &ViewCamera::of_scene(world),
-            world.rest_bounds(),
-            width,
-            height,
-        )
-    }
-
-    /// The camera `view` over a scene whose rest bounds are `(lo, hi)`
-    /// (they set the near plane).
-    pub(crate) fn looking(
-        view: &ViewCamera,
-        (lo, hi): (DVec3, DVec3),
-        width: u32,
-        height: u32,
-    ) -> Self {
-        let (eye, look, fov) = (view.eye, view.target, view.fov_deg);
-        let forward = (look - eye).normalize_or(DVec3::Y);
-        let right = forward.cross(DVec3::Z).normalize_or(DVec3::X);
-        let up = right.cross(forward);
-        let tan_h = (0.5 * fov.to_radians()).tan();
-        Self {
-            eye,
-            right,
-            up,
-            forward,
-            tan_h,
-            tan_v: tan_h * f64::from(height) / f64::from(width),
-            near: 1e-3 * (hi - lo).length().max(0.05),
-            width: f64::from(width),
-            height: f64::from(height),
-        }
-    }
-
-    /// Screen x, y and view depth of a point; none behind the near plane.
-    fn project(&self, p: DVec3) -> Option<(f64, f64, f64)> {
-        let d = p - self.eye;
-        let z = d.dot(self.forward);
-        if z <= self.near {
-            return None;
-        }
-        let x = d.dot(self.right) / (z * self.tan_h);
-        let y = d.dot(self.up) / (z * self.tan_v);
-        Some((
-            (x + 1.0) * 0.5 * self.width,
-            (1.0 - y) * 0.5 * self.height,
-            z,
-        ))
-    }
-
-    /// The view ray through pixel centre (i, j).
-    fn ray(&self, i: usize, j: usize) -> DVec3 {
-        let x = ((i as f64 + 0.5) / self.width * 2.0 - 1.0) * self.tan_h;
-        let y = (1.0 - (j as f64 + 0.5) / self.height * 2.0) * self.tan_v;
-        (self.forward + self.right * x + self.up * y).normalize()
-    }
-}
+use super::frame::{BARK_COLOUR, Camera, FOLIAGE_COLOUR, FrameScene, WaterLook};
+use crate::world::World;
 
 /// How a triangle's pixels are coloured.
 enum Paint<'a> {
@@ -276,29 +166,25 @@ impl Target {
 /// drop (its tail fades to nothing).
 const STREAK_STRENGTH: f64 = 0.4;
 
-/// The direction towards the scene's first light, the ground's height and
-/// the scene's centre and size, as the preview renderers light it.
-pub(crate) fn lighting(world: &World) -> (DVec3, f64, DVec3, f64) {
-    let (lo, hi) = world.rest_bounds();
-    let centre = 0.5 * (lo + hi);
-    let light = world
-        .scene
-        .lights
-        .first()
-        .map_or(DVec3::new(0.3, -0.4, 1.0), |l| {
-            DVec3::from_array(l.position) - centre
-        })
-        .normalize_or(DVec3::Z);
-    let floor = world.rain.floor_z.min(lo.z);
-    (light, floor, centre, (hi - lo).length().max(0.05))
-}
-
 /// Renders the world as it is now into a `width` x `height` image.
 #[must_use]
 pub fn render_frame(world: &World, width: u32, height: u32) -> RgbImage {
-    let cam = Camera::new(world, width, height);
+    draw_frame(&FrameScene::of(world, WaterLook::Film), width, height)
+}
+
+/// Draws a frame into a `width` x `height` image from the scene's camera.
+#[must_use]
+pub fn draw_frame(scene: &FrameScene<'_>, width: u32, height: u32) -> RgbImage {
+    let world = scene.world;
+    let cam = Camera::looking(&scene.camera, world.rest_bounds(), width, height);
     let (w, h) = (width as usize, height as usize);
-    let (light, floor, centre, size) = lighting(world);
+    let lighting = scene.lighting;
+    let (light, floor, centre, size) = (
+        lighting.light,
+        lighting.floor,
+        lighting.centre,
+        lighting.size,
+    );
     let mut t = Target {
         w,
         h,
@@ -323,39 +209,21 @@ pub fn render_frame(world: &World, width: u32, height: u32) -> RgbImage {
             }
         }
     }
-    // Everything solid, as triangles with their paint.
-    let (mut bark, mut foliage) = (Vec::new(), Vec::new());
-    world.deformed_bark(&mut bark, &mut foliage);
-    let textures: Vec<Option<RgbaImage>> = (0..world.leaves.len())
-        .map(|k| {
-            let lw = world.leaves.water(LeafId::new(k));
-            (lw.is_wet()).then(|| leaf_texture(world, k))
-        })
-        .collect();
-    let mut leaf_meshes = Vec::new();
-    for leaf in &world.leaves {
-        let mut pos = Vec::new();
-        leaf.world_mesh(&world.rods, &world.templates[leaf.template], &mut pos);
-        leaf_meshes.push(pos);
-    }
     // The ground shadow: every solid triangle pressed onto the ground along
     // the light.
-    let press = |p: DVec3| p - light * ((p.z - floor) / light.z.max(1e-3));
-    for tri in &world.bark.triangles {
-        let tri = tri.map(|i| press(bark[i as usize]));
-        t.triangle(&cam, tri, &Paint::Shadow(None), light);
+    for tri in scene.bark_triangles() {
+        t.triangle(
+            &cam,
+            tri.map(|p| lighting.press(p)),
+            &Paint::Shadow(None),
+            light,
+        );
     }
-    for (k, leaf) in world.leaves.iter().enumerate() {
-        let template = &world.templates[leaf.template];
-        for tri in &template.mesh.triangles {
-            let uv = tri.map(|i| template.mesh.uvs[i as usize]);
-            let pts = tri.map(|i| press(leaf_meshes[k][i as usize]));
-            t.triangle(
-                &cam,
-                pts,
-                &Paint::Shadow(Some((&template.textures.dry, uv))),
-                light,
-            );
+    for k in 0..scene.leaves.len() {
+        let dry = scene.dry_texture(k);
+        for (tri, uv) in scene.leaf_triangles(k) {
+            let pts = tri.map(|p| lighting.press(p));
+            t.triangle(&cam, pts, &Paint::Shadow(Some((dry, uv))), light);
         }
     }
     for k in 0..w * h {
@@ -365,50 +233,26 @@ pub fn render_frame(world: &World, width: u32, height: u32) -> RgbImage {
             }
         }
     }
-    for tri in &world.bark.triangles {
-        t.triangle(
-            &cam,
-            tri.map(|i| bark[i as usize]),
-            &Paint::Solid([0.36, 0.25, 0.16]),
-            light,
-        );
+    for tri in scene.bark_triangles() {
+        t.triangle(&cam, tri, &Paint::Solid(BARK_COLOUR), light);
     }
-    for tri in &world.foliage.triangles {
-        t.triangle(
-            &cam,
-            tri.map(|i| foliage[i as usize]),
-            &Paint::Solid([0.2, 0.4, 0.12]),
-            light,
-        );
+    for tri in scene.foliage_triangles() {
+        t.triangle(&cam, tri, &Paint::Solid(FOLIAGE_COLOUR), light);
     }
-    for (k, leaf) in world.leaves.iter().enumerate() {
-        let template = &world.templates[leaf.template];
-        let img = textures[k].as_ref().unwrap_or(&template.textures.dry);
-        for tri in &template.mesh.triangles {
-            let uv = tri.map(|i| template.mesh.uvs[i as usize]);
-            t.triangle(
-                &cam,
-                tri.map(|i| leaf_meshes[k][i as usize]),
-                &Paint::Texture(img, uv),
-                light,
-            );
+    for k in 0..scene.leaves.len() {
+        let img = scene.texture(k);
+        for (tri, uv) in scene.leaf_triangles(k) {
+            t.triangle(&cam, tri, &Paint::Texture(img, uv), light);
         }
     }
     // Water on the leaves, then the falling rain.
-    for k in 0..world.leaves.len() {
-        if world.leaves.water(LeafId::new(k)).drops.is_empty() {
-            continue;
-        }
-        let (pts, tris) = leaf_water_mesh(world, k);
-        for tri in tris {
-            t.triangle(&cam, tri.map(|i| pts[i as usize]), &Paint::Water, light);
+    for k in 0..scene.leaves.len() {
+        for tri in scene.water_triangles(k) {
+            t.triangle(&cam, tri, &Paint::Water, light);
         }
     }
-    let drops = &world.rain.drops;
-    let shutter = world.scene.rain.shutter;
-    for i in 0..drops.len() {
-        let (a, b, _) = drops.streak(i, shutter);
-        t.streak(&cam, a, b);
+    for streak in &scene.streaks {
+        t.streak(&cam, streak.tail, streak.head);
     }
     let mut img = RgbImage::new(width, height);
     for (k, c) in t.colour.iter().enumerate() {

@@ -150,7 +150,7 @@ pub(super) fn water_material(root: &mut json::Root) -> json::Index<json::Materia
 /// The scene's camera as a glTF camera node: position, look-at, field of
 /// view (the scene gives it horizontally, glTF vertically) and aspect.
 pub(super) fn camera_node(root: &mut json::Root, world: &World) -> json::Index<json::Node> {
-    let (eye, look, fov_deg) = crate::render::pov::camera_pose(world);
+    let (eye, look, fov_deg) = crate::render::frame::camera_pose(world);
     let cam = &world.scene.camera;
     let aspect = f64::from(cam.width) / f64::from(cam.height.max(1));
     let yfov = 2.0 * ((0.5 * fov_deg.to_radians()).tan() / aspect).atan();
@@ -188,7 +188,7 @@ pub(super) fn camera_node(root: &mut json::Root, world: &World) -> json::Index<j
 /// target.
 pub(super) fn light_nodes(root: &mut json::Root, world: &World) -> Vec<json::Index<json::Node>> {
     use json::extensions::scene::khr_lights_punctual as punctual;
-    let (_, look, _) = crate::render::pov::camera_pose(world);
+    let (_, look, _) = crate::render::frame::camera_pose(world);
     let mut lights = Vec::new();
     let mut nodes = Vec::new();
     for (i, l) in world.scene.lights.iter().enumerate() {

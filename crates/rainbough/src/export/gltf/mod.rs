@@ -424,7 +424,7 @@ pub fn write_glb(
         let mat = match dry {
             Some(m) => m,
             None => {
-                let img = crate::render::pov::leaf_texture(world, k);
+                let img = crate::render::frame::leaf_texture(world, k);
                 looks.leaf(&mut root, &mut bin, &format!("leaf_{k}"), &img, normal)
             }
         };

@@ -1,18 +1,16 @@
 //! One frame of a world as the GPU preview draws it, from any camera
-//! ([`GpuFrame`]): the bark and foliage deformed to the pose, each leaf's
-//! mesh and shadow with its wet texture, the water on the leaves, the rain
-//! streaks, and the light and ground. Taking it reads the world; drawing it
-//! does not.
+//! ([`GpuFrame`]): the [`FrameScene`] of the frame as vertex buffers (the
+//! bark and foliage, each leaf's mesh and shadow with its wet texture, the
+//! water on the leaves, the rain streaks) and the light and ground. Taking
+//! it reads the world; drawing it does not.
 
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use glam::DVec3;
 use image::RgbaImage;
-use rayon::prelude::*;
 
-use crate::render::pov::{leaf_texture, leaf_water_mesh};
-use crate::render::preview::lighting;
-use crate::world::{LeafId, World};
+use crate::render::frame::{BARK_COLOUR, FOLIAGE_COLOUR, FrameScene, WaterLook};
+use crate::world::World;
 
 /// Vertices of triangles: position, texture coordinates, colour, as the
 /// shader's vertex layout reads them (f32, little-endian).
@@ -95,80 +93,64 @@ impl GpuFrame {
     /// The world as it is now.
     #[must_use]
     pub fn of(world: &World) -> Self {
-        let (light, floor, centre, size) = lighting(world);
-        let (mut bark, mut foliage) = (Vec::new(), Vec::new());
-        world.deformed_bark(&mut bark, &mut foliage);
+        Self::from_scene(FrameScene::of(world, WaterLook::Film))
+    }
+
+    /// A frame from its [`FrameScene`] (its wet textures move in).
+    #[must_use]
+    pub fn from_scene(scene: FrameScene<'_>) -> Self {
+        let lighting = scene.lighting;
         let mut solid = Mesh::default();
         let mut bark_shadow = Mesh::default();
-        let press = |p: DVec3| p - light * ((p.z - floor) / light.z.max(1e-3));
         let no_uv = [[0.0; 2]; 3];
-        for tri in &world.bark.triangles {
-            let p = tri.map(|i| bark[i as usize]);
-            solid.triangle(p, no_uv, [0.36, 0.25, 0.16, 1.0]);
-            bark_shadow.triangle(p.map(press), no_uv, [1.0; 4]);
+        let opaque = |c: [f64; 3]| [c[0], c[1], c[2], 1.0];
+        for p in scene.bark_triangles() {
+            solid.triangle(p, no_uv, opaque(BARK_COLOUR));
+            bark_shadow.triangle(p.map(|p| lighting.press(p)), no_uv, [1.0; 4]);
         }
-        for tri in &world.foliage.triangles {
-            let p = tri.map(|i| foliage[i as usize]);
-            solid.triangle(p, no_uv, [0.2, 0.4, 0.12, 1.0]);
+        for p in scene.foliage_triangles() {
+            solid.triangle(p, no_uv, opaque(FOLIAGE_COLOUR));
         }
-        // Leaf by leaf on the worker threads (each leaf's wet texture is
-        // most of a frame's work on a large tree), collected in leaf order.
-        let leaf_list: Vec<_> = world.leaves.iter().collect();
-        let leaves: Vec<LeafFrame> = leaf_list
-            .par_iter()
-            .enumerate()
-            .map(|(k, leaf)| {
-                let template = &world.templates[leaf.template];
-                let mut pos = Vec::new();
-                leaf.world_mesh(&world.rods, template, &mut pos);
-                let (mut mesh, mut shadow) = (Mesh::default(), Mesh::default());
-                for tri in &template.mesh.triangles {
-                    let uv = tri.map(|i| template.mesh.uvs[i as usize]);
-                    let p = tri.map(|i| pos[i as usize]);
-                    mesh.triangle(p, uv, [1.0; 4]);
-                    shadow.triangle(p.map(press), uv, [1.0; 4]);
-                }
-                let wet = world
-                    .leaves
-                    .water(LeafId::new(k))
-                    .is_wet()
-                    .then(|| leaf_texture(world, k));
-                LeafFrame {
-                    template: leaf.template,
-                    mesh,
-                    shadow,
-                    wet,
-                }
-            })
-            .collect();
         let mut water = Mesh::default();
-        for k in 0..world.leaves.len() {
-            if world.leaves.water(LeafId::new(k)).drops.is_empty() {
-                continue;
+        let mut leaves = Vec::with_capacity(scene.leaves.len());
+        for k in 0..scene.leaves.len() {
+            let (mut mesh, mut shadow) = (Mesh::default(), Mesh::default());
+            for (p, uv) in scene.leaf_triangles(k) {
+                mesh.triangle(p, uv, [1.0; 4]);
+                shadow.triangle(p.map(|p| lighting.press(p)), uv, [1.0; 4]);
             }
-            let (pts, tris) = leaf_water_mesh(world, k);
-            for tri in tris {
-                water.triangle(tri.map(|i| pts[i as usize]), no_uv, [1.0; 4]);
+            for p in scene.water_triangles(k) {
+                water.triangle(p, no_uv, [1.0; 4]);
             }
+            leaves.push((mesh, shadow));
         }
         let mut streaks = Mesh::default();
-        let drops = &world.rain.drops;
-        for i in 0..drops.len() {
-            // Tail `a` transparent, head `b` (the drop) at full strength:
-            // a wedge, as the software preview draws it.
-            let (a, b, _) = drops.streak(i, world.scene.rain.shutter);
-            streaks.push(a, [0.0; 2], [1.0, 1.0, 1.0, 0.0]);
-            streaks.push(b, [0.0; 2], [1.0; 4]);
+        for streak in &scene.streaks {
+            // Tail transparent, head (the drop) at full strength: a wedge,
+            // as the software preview draws it.
+            streaks.push(streak.tail, [0.0; 2], [1.0, 1.0, 1.0, 0.0]);
+            streaks.push(streak.head, [0.0; 2], [1.0; 4]);
         }
+        let world = scene.world;
+        let leaves = leaves
+            .into_iter()
+            .zip(scene.leaves)
+            .map(|((mesh, shadow), paint)| LeafFrame {
+                template: paint.template,
+                mesh,
+                shadow,
+                wet: paint.wet.map(|w| w.colour),
+            })
+            .collect();
         Self {
             serial: SERIAL.fetch_add(1, Ordering::Relaxed),
-            frame: world.frame,
-            time: world.time(),
+            frame: scene.frame,
+            time: scene.time,
             bounds: world.rest_bounds(),
-            light,
-            floor,
-            centre,
-            size,
+            light: lighting.light,
+            floor: lighting.floor,
+            centre: lighting.centre,
+            size: lighting.size,
             solid,
             bark_shadow,
             leaves,

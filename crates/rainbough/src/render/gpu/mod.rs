@@ -24,10 +24,12 @@ use wgpu::util::DeviceExt;
 
 mod blit;
 mod frame;
+mod targets;
 
 pub use frame::GpuFrame;
+use targets::{Targets, padded_row};
 
-use super::preview::{Camera, ViewCamera};
+use super::frame::{Camera, ViewCamera};
 use crate::world::World;
 
 /// Why the GPU renderer cannot start.
@@ -58,93 +60,6 @@ const MASK: wgpu::TextureFormat = wgpu::TextureFormat::R8Unorm;
 
 /// Bytes of a vertex: position, texture coordinates, colour (f32 each).
 const VERTEX_BYTES: u64 = 9 * 4;
-
-/// The textures a frame is drawn into, of the frame's size.
-struct Targets {
-    width: u32,
-    height: u32,
-    colour: wgpu::Texture,
-    depth: wgpu::TextureView,
-    mask: wgpu::Texture,
-    mask_group: wgpu::BindGroup,
-    readback: wgpu::Buffer,
-}
-
-impl Targets {
-    fn new(
-        device: &wgpu::Device,
-        texture_layout: &wgpu::BindGroupLayout,
-        sampler: &wgpu::Sampler,
-        width: u32,
-        height: u32,
-    ) -> Self {
-        let target = |format, usage| {
-            device.create_texture(&wgpu::TextureDescriptor {
-                label: None,
-                size: wgpu::Extent3d {
-                    width,
-                    height,
-                    depth_or_array_layers: 1,
-                },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format,
-                usage,
-                view_formats: &[],
-            })
-        };
-        let colour = target(
-            COLOUR,
-            wgpu::TextureUsages::RENDER_ATTACHMENT
-                | wgpu::TextureUsages::COPY_SRC
-                | wgpu::TextureUsages::TEXTURE_BINDING,
-        );
-        let depth = target(DEPTH, wgpu::TextureUsages::RENDER_ATTACHMENT)
-            .create_view(&wgpu::TextureViewDescriptor::default());
-        let mask = target(
-            MASK,
-            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
-        );
-        let mask_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: None,
-            layout: texture_layout,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: wgpu::BindingResource::TextureView(
-                        &mask.create_view(&wgpu::TextureViewDescriptor::default()),
-                    ),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: wgpu::BindingResource::Sampler(sampler),
-                },
-            ],
-        });
-        let readback = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("readback"),
-            size: u64::from(padded_row(width)) * u64::from(height),
-            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-            mapped_at_creation: false,
-        });
-        Self {
-            width,
-            height,
-            colour,
-            depth,
-            mask,
-            mask_group,
-            readback,
-        }
-    }
-}
-
-/// Bytes of a row of the read-back buffer: wgpu copies rows 256 bytes
-/// apart.
-fn padded_row(width: u32) -> u32 {
-    (width * 4).div_ceil(256) * 256
-}
 
 /// What [`GpuPreview::draw`] draws of a frame (the viewer's toggles):
 /// everything by default.
