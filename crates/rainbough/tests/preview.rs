@@ -5,6 +5,11 @@
 //! last bits of floating point, none for a changed picture). On failure the
 //! difference image is written and its path printed. `RAINBOUGH_BLESS=1`
 //! writes new references instead.
+//!
+//! The references were blessed when the previews began to draw the water
+//! from the leaf maps (`render.water = "auto"`: the leaf magnified and
+//! darkened under the water, the height map's surface drawn glassy); the
+//! closeup is held under both routes, maps and caps.
 
 use std::path::PathBuf;
 
@@ -82,4 +87,52 @@ fn the_default_scene_in_the_rain_matches_its_golden_image() {
     }
     assert!(world.leaves.waters().iter().any(|w| !w.drops.is_empty()));
     compare("default-rain-0.5s", &render_frame(&world, 200, 150));
+}
+
+/// The closeup after two seconds of rain, its water drawn by `route`.
+fn closeup_in_the_rain(route: rainbough::scene::WaterRoute) -> RgbImage {
+    let mut scene = builtin("closeup").unwrap();
+    scene.render.water = route;
+    let mut world = World::build(&scene, "closeup").unwrap();
+    for _ in 0..60 {
+        world.step_frame().unwrap();
+    }
+    assert!(world.leaves.waters().iter().any(|w| !w.drops.is_empty()));
+    render_frame(&world, 320, 240)
+}
+
+#[test]
+fn the_closeup_with_its_water_from_the_maps_matches_its_golden_image() {
+    compare(
+        "closeup-maps-2s",
+        &closeup_in_the_rain(rainbough::scene::WaterRoute::Auto),
+    );
+}
+
+#[test]
+fn the_closeup_with_caps_matches_its_golden_image() {
+    compare(
+        "closeup-caps-2s",
+        &closeup_in_the_rain(rainbough::scene::WaterRoute::Caps),
+    );
+}
+
+#[test]
+fn the_two_routes_draw_the_same_leaf_and_different_water() {
+    // Away from the water the routes agree; over it they differ. The
+    // share of pixels that differ is the water's share of the picture:
+    // some, but far from all (measured: printed below).
+    let maps = closeup_in_the_rain(rainbough::scene::WaterRoute::Maps);
+    let caps = closeup_in_the_rain(rainbough::scene::WaterRoute::Caps);
+    let differ = maps
+        .pixels()
+        .zip(caps.pixels())
+        .filter(|(a, b)| (0..3).any(|c| a[c].abs_diff(b[c]) > 8))
+        .count();
+    let share = differ as f64 / f64::from(maps.width() * maps.height());
+    eprintln!(
+        "maps and caps differ in {:.2} % of the pixels",
+        share * 100.0
+    );
+    assert!((0.002..0.2).contains(&share), "share {share}");
 }

@@ -212,7 +212,7 @@ pub fn write_frame(
         0.05 * size.max(0.2)
     );
     // Bark and file foliage.
-    let scene = FrameScene::of(world, WaterLook::Clear);
+    let scene = FrameScene::of(world, WaterLook::povray(world.scene.render.water));
     mesh2(
         &mut s,
         &scene.bark,

@@ -169,7 +169,11 @@ const STREAK_STRENGTH: f64 = 0.4;
 /// Renders the world as it is now into a `width` x `height` image.
 #[must_use]
 pub fn render_frame(world: &World, width: u32, height: u32) -> RgbImage {
-    draw_frame(&FrameScene::of(world, WaterLook::Film), width, height)
+    draw_frame(
+        &FrameScene::of(world, WaterLook::preview(world.scene.render.water)),
+        width,
+        height,
+    )
 }
 
 /// Draws a frame into a `width` x `height` image from the scene's camera.

@@ -364,6 +364,45 @@ impl Default for CameraSection {
     }
 }
 
+/// How the renderers draw the water on the leaves (`render.water`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum WaterRoute {
+    /// Each renderer's own: the previews shade the water from the leaf
+    /// maps, POV-Ray draws analytic caps (default).
+    #[default]
+    Auto,
+    /// Analytic caps of the drops and their tails, everywhere.
+    Caps,
+    /// The paper's route everywhere: the water surface from each leaf's
+    /// height and normal maps (SPEC.md section 6), heights scaled by omega
+    /// or lambda^kappa.
+    Maps,
+}
+
+impl WaterRoute {
+    /// Every route, in the order the docs list them.
+    pub const ALL: [Self; 3] = [Self::Auto, Self::Caps, Self::Maps];
+
+    /// The name in scene files.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Auto => "auto",
+            Self::Caps => "caps",
+            Self::Maps => "maps",
+        }
+    }
+}
+
+/// Rendering choices that are not the camera's or the lights'.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RenderSection {
+    /// How the water on the leaves is drawn (default: "auto").
+    pub water: WaterRoute,
+}
+
 /// A light, for rendering.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -477,6 +516,8 @@ pub struct Scene {
     pub camera: CameraSection,
     /// Lights (default: one sun-like light).
     pub lights: Vec<Light>,
+    /// Rendering choices.
+    pub render: RenderSection,
     /// Output.
     pub output: OutputSection,
     /// Where relative paths in the scene start (the scene file's folder).
@@ -517,6 +558,7 @@ impl Default for Scene {
                 position: [2.0, -3.0, 5.0],
                 colour: white(),
             }],
+            render: RenderSection::default(),
             output: OutputSection::default(),
             base_dir: PathBuf::from("."),
         }

@@ -19,9 +19,10 @@ use rayon::prelude::*;
 
 pub(crate) use camera::Camera;
 pub use camera::{ViewCamera, camera_pose};
-pub use texture::{leaf_texture, leaf_texture_and_wetness};
-pub use water::leaf_water_mesh;
+pub use texture::{leaf_texture, leaf_texture_and_wetness, leaf_texture_with_water};
+pub use water::{leaf_water_from_maps, leaf_water_mesh};
 
+use crate::scene::WaterRoute;
 use crate::world::{LeafId, World};
 
 /// The bark's colour in the previews (linear RGB).
@@ -30,17 +31,48 @@ pub const BARK_COLOUR: [f64; 3] = [0.36, 0.25, 0.16];
 /// The colour of a mesh file's own foliage in the previews (linear RGB).
 pub const FOLIAGE_COLOUR: [f64; 3] = [0.2, 0.4, 0.12];
 
-/// How a renderer draws the water, which decides the colour of the leaf
-/// under a drop.
+/// How a renderer draws the water: the leaf's colour under it, and the
+/// water's own triangles.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum WaterLook {
-    /// Glassy caps blended over the leaf, the leaf under them wet
-    /// (eq. 10 at full wetness): the previews.
-    Film,
-    /// Caps as refracting bodies (POV-Ray): the leaf under a drop keeps
-    /// its dry colour, since the darkening of eq. 10 belongs to the film a
-    /// drop leaves behind, not to the leaf seen through the drop.
-    Clear,
+    /// The previews' caps route: glassy caps of the drops and tails
+    /// blended over the leaf, the leaf under them wet (eq. 10 at full
+    /// wetness).
+    GlassyCaps,
+    /// POV-Ray's caps route: caps as refracting bodies, the leaf under a
+    /// drop in its dry colour, since the darkening of eq. 10 belongs to
+    /// the film a drop leaves behind, not to the leaf seen through it.
+    RefractingCaps,
+    /// The previews' maps route: under the water, the leaf's texture
+    /// magnified and darkened from its height and normal maps
+    /// ([`texture::leaf_texture_with_water`]); over it, the water surface
+    /// of the height map ([`water::leaf_water_from_maps`]) drawn glassy,
+    /// with Fresnel reflection of the sky and a highlight; the hanging
+    /// drops as glassy spheres.
+    ShadedMaps,
+    /// POV-Ray's maps route: the water body of the maps as a refracting
+    /// mesh ([`water::leaf_water_from_maps`]), over the dry colour.
+    RefractingMaps,
+}
+
+impl WaterLook {
+    /// The previews' look for a scene's `render.water`.
+    #[must_use]
+    pub fn preview(route: WaterRoute) -> Self {
+        match route {
+            WaterRoute::Auto | WaterRoute::Maps => Self::ShadedMaps,
+            WaterRoute::Caps => Self::GlassyCaps,
+        }
+    }
+
+    /// POV-Ray's look for a scene's `render.water`.
+    #[must_use]
+    pub fn povray(route: WaterRoute) -> Self {
+        match route {
+            WaterRoute::Auto | WaterRoute::Caps => Self::RefractingCaps,
+            WaterRoute::Maps => Self::RefractingMaps,
+        }
+    }
 }
 
 /// The light as the previews use it: the direction towards the scene's
@@ -151,6 +183,8 @@ impl<'w> FrameScene<'w> {
     pub fn of(world: &'w World, look: WaterLook) -> Self {
         let (mut bark, mut foliage) = (Vec::new(), Vec::new());
         world.deformed_bark(&mut bark, &mut foliage);
+        let camera = ViewCamera::of_scene(world);
+        let lighting = Lighting::of(world);
         // Leaf by leaf on the worker threads (each leaf's wet texture is
         // most of a frame's work on a large tree), collected in leaf order.
         let leaves: Vec<LeafPaint> = (0..world.leaves.len())
@@ -162,14 +196,25 @@ impl<'w> FrameScene<'w> {
                 leaf.world_mesh(&world.rods, &world.templates[leaf.template], &mut positions);
                 let lw = world.leaves.water(id);
                 let wet = lw.is_wet().then(|| {
-                    let (colour, wetness) =
-                        leaf_texture_and_wetness(world, k, look == WaterLook::Clear);
+                    let (colour, wetness) = match look {
+                        WaterLook::GlassyCaps => leaf_texture_and_wetness(world, k, false),
+                        WaterLook::RefractingCaps | WaterLook::RefractingMaps => {
+                            leaf_texture_and_wetness(world, k, true)
+                        }
+                        WaterLook::ShadedMaps => leaf_texture_with_water(world, k),
+                    };
                     WetTexture { colour, wetness }
                 });
                 let water = if lw.drops.is_empty() {
                     (Vec::new(), Vec::new())
                 } else {
-                    leaf_water_mesh(world, k)
+                    match look {
+                        WaterLook::GlassyCaps | WaterLook::RefractingCaps => {
+                            leaf_water_mesh(world, k)
+                        }
+                        WaterLook::ShadedMaps => leaf_water_from_maps(world, k, false),
+                        WaterLook::RefractingMaps => leaf_water_from_maps(world, k, true),
+                    }
                 };
                 LeafPaint {
                     template: leaf.template,
@@ -191,8 +236,8 @@ impl<'w> FrameScene<'w> {
             world,
             frame: world.frame,
             time: world.time(),
-            camera: ViewCamera::of_scene(world),
-            lighting: Lighting::of(world),
+            camera,
+            lighting,
             bark,
             foliage,
             leaves,

@@ -1,10 +1,20 @@
 //! A leaf's texture of the frame, from its maps: the dry and wet layers
 //! blended by the wetness of each texel (SPEC.md eq. 10), the outline as
-//! alpha, and the wetness itself as a mask.
+//! alpha, and the wetness itself as a mask; for the previews, with the
+//! water itself shaded in from the height and normal maps (the paper's
+//! route to drawing water, SPEC.md section 6).
 
+use glam::DVec2;
 use image::{GrayImage, Luma, Rgba, RgbaImage};
 
 use crate::world::{LeafId, World};
+
+/// How far the leaf seen through the water is displaced toward a drop's
+/// centre, per metre of water height and unit of surface slope: the lens
+/// of a drop magnifies what is under it. A look, not a ray trace: it is of
+/// the order of a plano-convex cap's `1 - 1 / n` (0.25 for water), raised
+/// so that the magnification shows at texture resolution.
+const LENS: f64 = 1.0;
 
 /// Leaf `k`'s colour as of the last frame: dry and wet layers blended by
 /// the wetness `gamma` of each texel (1 under a drop), the outline as
@@ -75,6 +85,59 @@ pub fn leaf_texture_and_wetness(
         wet.put_pixel(i as u32, j as u32, grey(g(height, wetness)));
     });
     (img, wet)
+}
+
+/// Leaf `k`'s texture as seen through the water on it, from its maps: the
+/// previews' maps route (SPEC.md section 6), under the glassy surface of
+/// the height map that they draw over it. Away from the water it is
+/// [`leaf_texture`]. Over each cell whose water height is above zero, the
+/// normal map (tilted onto the blade's curved surface at that cell) gives
+/// the leaf seen through the drop: its dry colour displaced toward the
+/// drop's centre by [`LENS`] times height times slope (a drop magnifies
+/// what is under it), a little darker for the water's depth and much
+/// darker where the surface is steep (a drop's rim bends the dark
+/// surroundings into view, and reflects more).
+#[must_use]
+pub fn leaf_texture_with_water(world: &World, k: usize) -> (RgbaImage, GrayImage) {
+    let (base, wetness) = leaf_texture_and_wetness(world, k, true);
+    let id = LeafId::new(k);
+    let template = &world.templates[world.leaves[id].template];
+    let maps = world.leaves.maps(id);
+    let n = maps.resolution();
+    if base.dimensions() != (n as u32, n as u32) {
+        return (base, wetness);
+    }
+    let p = &template.params;
+    let (cell_x, cell_y) = (p.length / n as f64, p.width / n as f64);
+    let mut out = base.clone();
+    maps.for_each_cell(|i, j, height, _| {
+        if height <= 0.0 {
+            return;
+        }
+        let [nx, ny, nz] = maps.normal(i, j).map(f64::from);
+        let slope = DVec2::new(nx, ny) / nz.max(0.2);
+        let shift = -LENS * f64::from(height) * slope;
+        let (x, y) = (i as u32, j as u32);
+        let (si, sj) = (
+            (i as f64 + shift.x / cell_x)
+                .round()
+                .clamp(0.0, (n - 1) as f64) as u32,
+            (j as f64 + shift.y / cell_y)
+                .round()
+                .clamp(0.0, (n - 1) as f64) as u32,
+        );
+        let seen = base.get_pixel(si, sj);
+        let seen = if seen[3] >= 128 {
+            seen
+        } else {
+            base.get_pixel(x, y)
+        };
+        let shade = 0.92 * (0.35 + 0.65 * nz.clamp(0.0, 1.0).powi(2));
+        let c = |v: u8| (f64::from(v) * shade).round() as u8;
+        let alpha = base.get_pixel(x, y)[3];
+        out.put_pixel(x, y, Rgba([c(seen[0]), c(seen[1]), c(seen[2]), alpha]));
+    });
+    (out, wetness)
 }
 
 #[cfg(test)]

@@ -1,6 +1,9 @@
 //! The water on a leaf as triangles: a spherical cap of each drop and tail
 //! sub-drop (sunk a hair into the blade, so light refracted through it
-//! meets the leaf), a sphere of each hanging drop.
+//! meets the leaf), or the water body the leaf's maps describe; and a
+//! sphere of each hanging drop.
+
+use std::collections::BTreeMap;
 
 use glam::{DVec2, DVec3};
 
@@ -23,9 +26,7 @@ pub fn leaf_water_mesh(world: &World, k: usize) -> (Vec<DVec3>, Vec<[u32; 3]>) {
     for d in &lw.drops {
         let (point, px, _, normal) = surface(template, d.position);
         if d.state == DropState::Hanging {
-            let r = (3.0 * d.volume / (4.0 * std::f64::consts::PI)).cbrt();
-            let down = f.rotation.inverse() * world.scene_gravity().normalize_or(-DVec3::Z);
-            sphere(point + down * r * 0.8, r, &mut tris);
+            hanging(world, point, d.volume, &f, &mut tris);
             continue;
         }
         for (q, v) in lw.with_tail(water, d) {
@@ -39,6 +40,119 @@ pub fn leaf_water_mesh(world: &World, k: usize) -> (Vec<DVec3>, Vec<[u32; 3]>) {
     }
     let world_pts: Vec<DVec3> = tris.0.iter().map(|p| f.transform_point(*p)).collect();
     (world_pts, tris.1)
+}
+
+/// A hanging drop of `volume` from `point` (leaf frame) as a sphere below
+/// it, along gravity.
+fn hanging(
+    world: &World,
+    point: DVec3,
+    volume: f64,
+    f: &crate::rod::Frame,
+    out: &mut (Vec<DVec3>, Vec<[u32; 3]>),
+) {
+    let r = (3.0 * volume / (4.0 * std::f64::consts::PI)).cbrt();
+    let down = f.rotation.inverse() * world.scene_gravity().normalize_or(-DVec3::Z);
+    sphere(point + down * r * 0.8, r, out);
+}
+
+/// The water on leaf `k` as its maps describe it (the paper's route,
+/// SPEC.md section 6), as triangles in world coordinates, and a sphere of
+/// each hanging drop.
+///
+/// The surface covers the grid cells whose water height is above zero: it
+/// is the blade at each cell centre lifted by the height map (caps and
+/// tails, scaled by omega or lambda^kappa) along the blade's normal, down
+/// to a hair below the blade at the ring of dry cells around the water.
+/// With `closed`, a bottom (the blade sunk a hair below itself, as under a
+/// cap) meets it at that ring, so that the body is closed and POV-Ray can
+/// refract through it.
+#[must_use]
+pub fn leaf_water_from_maps(world: &World, k: usize, closed: bool) -> (Vec<DVec3>, Vec<[u32; 3]>) {
+    let id = LeafId::new(k);
+    let leaf = &world.leaves[id];
+    let template = &world.templates[leaf.template];
+    let maps = world.leaves.maps(id);
+    let n = maps.resolution();
+    let p = &template.params;
+    let f = leaf.frame(&world.rods);
+    // Cells on the grid's border count as dry, so that the body closes
+    // inside the grid.
+    let inner = |i: usize, j: usize| i > 0 && j > 0 && i + 1 < n && j + 1 < n;
+    let mut wet_cells = Vec::new();
+    maps.for_each_cell(|i, j, h, _| {
+        if h > 0.0 && inner(i, j) {
+            wet_cells.push((j, i));
+        }
+    });
+    // Every wet cell and its eight neighbours, numbered row by row.
+    let mut index: BTreeMap<(usize, usize), [u32; 2]> = BTreeMap::new();
+    for &(j, i) in &wet_cells {
+        for dj in 0..3 {
+            for di in 0..3 {
+                let (jj, ii) = ((j + dj).wrapping_sub(1), (i + di).wrapping_sub(1));
+                if jj < n && ii < n {
+                    index.insert((jj, ii), [0, 0]);
+                }
+            }
+        }
+    }
+    let mut out = (Vec::new(), Vec::new());
+    for (&(j, i), slot) in &mut index {
+        let q = DVec2::new(
+            (i as f64 + 0.5) / n as f64 * p.length,
+            ((j as f64 + 0.5) / n as f64 - 0.5) * p.width,
+        );
+        let (point, _, _, normal) = surface(template, q);
+        let bottom = out.0.len() as u32;
+        out.0.push(point - normal * CAP_SINK);
+        let h = f64::from(maps.height(i, j));
+        *slot = if h > 0.0 && inner(i, j) {
+            out.0.push(point + normal * h);
+            [bottom + 1, bottom]
+        } else {
+            [bottom, bottom]
+        };
+    }
+    for &(j, i) in &wet_cells {
+        // The four quads that have the wet cell's centre as a corner; a
+        // quad is made once, by its first wet corner in row order.
+        for (dj, di) in [(1, 1), (1, 0), (0, 1), (0, 0)] {
+            let (Some(qj), Some(qi)) = (j.checked_sub(dj), i.checked_sub(di)) else {
+                continue;
+            };
+            let corners = [(qj, qi), (qj, qi + 1), (qj + 1, qi + 1), (qj + 1, qi)];
+            let [Some(a), Some(b), Some(c), Some(d)] = corners.map(|c| index.get(&c).copied())
+            else {
+                continue;
+            };
+            let c = [a, b, c, d];
+            let first_wet = corners
+                .iter()
+                .zip(&c)
+                .filter(|(_, v)| v[0] != v[1])
+                .map(|(corner, _)| *corner)
+                .min();
+            if first_wet != Some((j, i)) {
+                continue;
+            }
+            let (top, bot) = (c.map(|v| v[0]), c.map(|v| v[1]));
+            out.1.push([top[0], top[1], top[2]]);
+            out.1.push([top[0], top[2], top[3]]);
+            if closed {
+                out.1.push([bot[0], bot[2], bot[1]]);
+                out.1.push([bot[0], bot[3], bot[2]]);
+            }
+        }
+    }
+    for d in world.leaves.water(id).drops.iter() {
+        if d.state == DropState::Hanging {
+            let (point, _, _, _) = surface(template, d.position);
+            hanging(world, point, d.volume, &f, &mut out);
+        }
+    }
+    let world_pts: Vec<DVec3> = out.0.iter().map(|p| f.transform_point(*p)).collect();
+    (world_pts, out.1)
 }
 
 /// A spherical cap of a drop on a leaf as triangles in the leaf frame:
@@ -127,5 +241,96 @@ fn sphere(centre: DVec3, radius: f64, out: &mut (Vec<DVec3>, Vec<[u32; 3]>)) {
             out.1.push([a, c, d]);
             out.1.push([a, d, b]);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::collections::BTreeMap;
+
+    use super::*;
+    use crate::scene::builtin::builtin;
+
+    /// The closeup after `frames` frames of rain.
+    fn closeup(frames: usize) -> World {
+        let scene = builtin("closeup").unwrap();
+        let mut world = World::build(&scene, "closeup").unwrap();
+        for _ in 0..frames {
+            world.step_frame().unwrap();
+        }
+        world
+    }
+
+    #[test]
+    fn the_water_body_of_the_maps_is_closed_and_holds_the_water_on_the_leaf() {
+        // Closed: every edge of the body is shared by two of its triangles,
+        // or by four where two wet patches touch along a line of dry cell
+        // centres (the body pinches to nothing there), never by an odd
+        // number (hanging drops, spheres with poles, left out). Its
+        // volume (divergence theorem) is the height map's plus the hair of
+        // water the body sinks below the blade; the height map's is omega
+        // (`water.height_scale`) times the water on the leaf (SPEC.md
+        // section 6), less where caps overlap (the map keeps the higher).
+        let world = closeup(60);
+        let k = 0;
+        let lw = world.leaves.water(LeafId::new(k));
+        let (points, all) = leaf_water_from_maps(&world, k, true);
+        // The hanging drops' spheres come last, 9 x 16 vertices each.
+        let hanging = lw
+            .drops
+            .iter()
+            .filter(|d| d.state == DropState::Hanging)
+            .count();
+        let body = (points.len() - 144 * hanging) as u32;
+        let triangles: Vec<[u32; 3]> = all
+            .into_iter()
+            .filter(|t| t.iter().all(|&i| i < body))
+            .collect();
+        assert!(!triangles.is_empty(), "no water on the leaf");
+        let mut edges: BTreeMap<(u32, u32), usize> = BTreeMap::new();
+        for t in &triangles {
+            for e in 0..3 {
+                let (a, b) = (t[e], t[(e + 1) % 3]);
+                *edges.entry((a.min(b), a.max(b))).or_default() += 1;
+            }
+        }
+        let open = edges.values().filter(|&&n| n % 2 == 1).count();
+        let pinched = edges.values().filter(|&&n| n == 4).count();
+        eprintln!(
+            "{} edges, {pinched} where two wet patches touch along a dry line",
+            edges.len()
+        );
+        assert_eq!(open, 0, "{open} of {} edges on a boundary", edges.len());
+        let volume: f64 = triangles
+            .iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|i| points[i as usize]);
+                a.dot(b.cross(c)) / 6.0
+            })
+            .sum::<f64>()
+            .abs();
+        let template = &world.templates[world.leaves[LeafId::new(k)].template];
+        let maps = world.leaves.maps(LeafId::new(k));
+        let n = maps.resolution() as f64;
+        let cell = template.params.length * template.params.width / (n * n);
+        let (mut map_volume, mut wet_area) = (0.0, 0.0);
+        maps.for_each_cell(|_, _, h, _| {
+            if h > 0.0 {
+                map_volume += f64::from(h) * cell;
+                wet_area += cell;
+            }
+        });
+        let expected = world.scene.water.height_scale * lw.volume_on_leaf();
+        let sink = CAP_SINK * wet_area;
+        eprintln!(
+            "water body {volume:.3e} m^3; the map's heights {map_volume:.3e} m^3 (x{:.3} omega x the \
+             {expected:.3e} m^3 on the leaf); the hair below the blade {sink:.3e} m^3",
+            map_volume / expected
+        );
+        // The map holds the water: caps sampled at cell centres (measured
+        // here: 5.9 % over), less where they overlap.
+        assert!((0.8..=1.1).contains(&(map_volume / expected)));
+        // The mesh holds the map: measured 0.2 % under.
+        assert!((volume / (map_volume + sink) - 1.0).abs() < 0.02);
     }
 }

@@ -93,7 +93,10 @@ impl GpuFrame {
     /// The world as it is now.
     #[must_use]
     pub fn of(world: &World) -> Self {
-        Self::from_scene(FrameScene::of(world, WaterLook::Film))
+        Self::from_scene(FrameScene::of(
+            world,
+            WaterLook::preview(world.scene.render.water),
+        ))
     }
 
     /// A frame from its [`FrameScene`] (its wet textures move in).
