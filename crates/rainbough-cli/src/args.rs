@@ -45,11 +45,20 @@ pub enum Command {
     View(ViewArgs),
     /// Write a commented starter scene.
     Init(InitArgs),
-    /// List the built-in scenes.
-    Scenes,
+    /// List the built-in scenes, or print one as a scene file.
+    Scenes(ScenesArgs),
     /// Run a benchmark with a known answer and print what it measured.
     #[command(subcommand)]
     Bench(BenchCommand),
+}
+
+/// Arguments of `rainbough scenes`.
+#[derive(clap::Args, Debug)]
+pub struct ScenesArgs {
+    /// Print the built-in scene NAME as a scene file (every field), to start
+    /// a scene of your own from: `rainbough scenes --toml closeup > my.toml`.
+    #[arg(long, value_name = "NAME")]
+    pub toml: Option<String>,
 }
 
 /// A value parser for a library enum, from its [`Named`] list: the names

@@ -46,7 +46,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Command::Render(args) => commands::render::render(&args),
         Command::Resume(args) => commands::run::resume(&args),
         Command::View(args) => commands::view::view(&args),
-        Command::Scenes => commands::scenes::scenes(),
+        Command::Scenes(args) => commands::scenes::scenes(&args),
         Command::Bench(bench) => match bench {
             BenchCommand::Rod(args) => commands::bench::rod::rod(&args),
             BenchCommand::TerminalVelocity(args) => commands::bench::rain::terminal(&args),

@@ -27,6 +27,46 @@ fn scenes_lists_the_builtins() {
 }
 
 #[test]
+fn a_builtin_printed_as_a_scene_file_runs_as_the_builtin() {
+    // Every built-in prints as a scene file that validates; the closeup's
+    // runs to the same summary bytes as `--builtin closeup`. A name that
+    // is not a built-in is refused with the list.
+    let d = temp_dir("scenes-toml");
+    for name in [
+        "default",
+        "single-leaf",
+        "closeup",
+        "table1-1",
+        "table1-2",
+        "table1-3",
+        "tree",
+    ] {
+        let o = rainbough_in(&["scenes", "--toml", name], &d);
+        assert!(o.status.success(), "{name}: {}", stderr(&o));
+        let file = format!("{name}.toml");
+        std::fs::write(d.join(&file), &o.stdout).unwrap();
+        let o = rainbough_in(&["validate", &file], &d);
+        assert!(o.status.success(), "{name}: {}", stderr(&o));
+    }
+    for (source, out) in [("closeup.toml", "from-file"), ("--builtin", "builtin")] {
+        let mut args = vec!["run"];
+        if source == "--builtin" {
+            args.extend(["--builtin", "closeup"]);
+        } else {
+            args.push(source);
+        }
+        args.extend(["--duration", "0.3", "--out", out, "--quiet", "--no-video"]);
+        let o = rainbough_in(&args, &d);
+        assert!(o.status.success(), "{source}: {}", stderr(&o));
+    }
+    let a = std::fs::read(d.join("from-file/summary.json")).unwrap();
+    let b = std::fs::read(d.join("builtin/summary.json")).unwrap();
+    assert!(a == b, "the printed closeup runs differently from the built-in");
+    let o = rainbough_in(&["scenes", "--toml", "no-such-scene"], &d);
+    refused(&o, &["no-such-scene", "closeup"]);
+}
+
+#[test]
 fn init_writes_a_scene_that_validates_and_runs() {
     let d = temp_dir("init");
     let o = rainbough_in(&["init", "my.toml"], &d);

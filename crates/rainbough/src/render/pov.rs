@@ -51,8 +51,27 @@ impl Quality {
     }
 }
 
+/// POV-Ray units per metre: scenes are written in millimetres. POV-Ray
+/// skips intersections closer than about 1e-4 units to a ray's start (to
+/// keep a ray from meeting the surface it leaves), so in metres a ray that
+/// enters a drop through its base never meets the leaf 30 micrometres above
+/// it, and the drop shows the sky through the leaf like a hole.
+const UNITS_PER_METRE: f64 = 1000.0;
+
+/// A length in POV-Ray units.
+fn pl(metres: f64) -> f64 {
+    metres * UNITS_PER_METRE
+}
+
+/// A point in POV-Ray's axes and units.
 fn pv(p: DVec3) -> String {
-    format!("<{:.6},{:.6},{:.6}>", p.x, p.z, p.y)
+    let p = p * UNITS_PER_METRE;
+    format!("<{:.4},{:.4},{:.4}>", p.x, p.z, p.y)
+}
+
+/// A direction in POV-Ray's axes (not scaled).
+fn pd(d: DVec3) -> String {
+    format!("<{:.6},{:.6},{:.6}>", d.x, d.z, d.y)
 }
 
 fn normals_of(positions: &[DVec3], triangles: &[[u32; 3]]) -> Vec<DVec3> {
@@ -86,7 +105,7 @@ fn mesh2(
     out.push_str(" }\n  normal_vectors { ");
     let _ = write!(out, "{}", normals.len());
     for n in &normals {
-        let _ = write!(out, ", {}", pv(*n));
+        let _ = write!(out, ", {}", pd(*n));
     }
     out.push_str(" }\n");
     if let Some(uvs) = uvs {
@@ -118,7 +137,7 @@ fn camera(world: &World) -> String {
         let focus = cam.focus.map_or(look, DVec3::from_array);
         format!(
             " #if (Final) aperture {:.6} blur_samples 24 focal_point {} confidence 0.95 variance 1/256 #end",
-            cam.aperture,
+            pl(cam.aperture),
             pv(focus)
         )
     } else {
@@ -167,7 +186,8 @@ pub fn write_frame(
     };
     let _ = writeln!(
         s,
-        "global_settings {{ assumed_gamma 1.0 max_trace_level 12 #if (Photons) photons {{ spacing {spacing:.6} autostop 0 jitter 0.4 }} #end }}"
+        "global_settings {{ assumed_gamma 1.0 max_trace_level 12 #if (Photons) photons {{ spacing {:.4} autostop 0 jitter 0.4 }} #end }}",
+        pl(spacing)
     );
     s.push_str(&camera(world));
     let (lo, hi) = world.rest_bounds();
@@ -177,10 +197,10 @@ pub fn write_frame(
         let at = DVec3::from_array(l.position);
         // Final quality: an area light, a tenth of its distance across,
         // for the soft shadows of an overcast sun.
-        let across = 0.1 * at.distance(0.5 * (lo + hi));
+        let across = pl(0.1 * at.distance(0.5 * (lo + hi)));
         let _ = writeln!(
             s,
-            "light_source {{ {} color rgb <{:.4},{:.4},{:.4}> #if (Final) area_light <{across:.5},0,0>, <0,0,{across:.5}>, 5, 5 adaptive 1 jitter circular orient #end #if (Photons) photons {{ refraction on reflection on }} #end }}",
+            "light_source {{ {} color rgb <{:.4},{:.4},{:.4}> #if (Final) area_light <{across:.4},0,0>, <0,0,{across:.4}>, 5, 5 adaptive 1 jitter circular orient #end #if (Photons) photons {{ refraction on reflection on }} #end }}",
             pv(at),
             c[0],
             c[1],
@@ -208,8 +228,9 @@ pub fn write_frame(
     let ground = world.rain.floor_z.min(lo.z) - (2.0 * size).max(0.3);
     let _ = writeln!(
         s,
-        "plane {{ y, {ground:.6} pigment {{ bozo scale {:.4} color_map {{ [0 color rgb <0.10,0.14,0.06>] [0.5 color rgb <0.17,0.14,0.09>] [1 color rgb <0.09,0.18,0.07>] }} }} finish {{ diffuse 0.8 }} }}",
-        0.05 * size.max(0.2)
+        "plane {{ y, {:.4} pigment {{ bozo scale {:.4} color_map {{ [0 color rgb <0.10,0.14,0.06>] [0.5 color rgb <0.17,0.14,0.09>] [1 color rgb <0.09,0.18,0.07>] }} }} finish {{ diffuse 0.8 }} }}",
+        pl(ground),
+        pl(0.05 * size.max(0.2))
     );
     // Bark and file foliage.
     let scene = FrameScene::of(world, WaterLook::povray(world.scene.render.water));
@@ -218,7 +239,7 @@ pub fn write_frame(
         &scene.bark,
         None,
         &world.bark.triangles,
-        "texture { pigment { color rgb <0.32,0.22,0.14> } normal { bumps 0.3 scale 0.002 } finish { diffuse 0.7 specular 0.08 roughness 0.05 } }",
+        "texture { pigment { color rgb <0.32,0.22,0.14> } normal { bumps 0.3 scale 2 } finish { diffuse 0.7 specular 0.08 roughness 0.05 } }",
     );
     if !scene.foliage.is_empty() {
         mesh2(
@@ -231,7 +252,10 @@ pub fn write_frame(
     }
     // Leaves with the texture of this frame, and their water. The finish
     // is waxy (a faint specular sheen) and lets light through from behind
-    // (POV-Ray 3.7's back-side diffuse: a backlit leaf glows); where water
+    // (POV-Ray 3.7's back-side diffuse, stronger than the front's since
+    // light scattered through a blade is lighter than the light it
+    // reflects: a backlit leaf glows, and the drops on its far side show
+    // through as shadows); where water
     // has been (the frame's wetness mask) it is glossier, as eq. 10
     // darkens the colour. The vein relief of the leaf's normal map bumps
     // the surface.
@@ -247,8 +271,8 @@ pub fn write_frame(
         let bump = format!(
             "normal {{ uv_mapping bump_map {{ png \"tex/{relief}\" interpolate 2 bump_size 1.5 }} }}"
         );
-        let dry_finish = "finish { diffuse 0.7, 0.35 specular 0.12 roughness 0.04 }";
-        let wet_finish = "finish { diffuse 0.6, 0.3 specular 0.55 roughness 0.006 reflection { 0.0, 0.06 fresnel on } }";
+        let dry_finish = "finish { diffuse 0.7, 1.8 specular 0.12 roughness 0.04 }";
+        let wet_finish = "finish { diffuse 0.6, 1.5 specular 0.55 roughness 0.006 reflection { 0.0, 0.06 fresnel on } }";
         let texture = if let Some(wet) = &paint.wet {
             let name = format!("leaf_{k}_{frame:05}.png");
             let mask = format!("leaf_{k}_{frame:05}_wet.png");
@@ -261,7 +285,7 @@ pub fn write_frame(
                 "pigment {{ uv_mapping image_map {{ png \"tex/{name}\" interpolate 2 }} }}"
             );
             format!(
-                "texture {{ uv_mapping image_pattern {{ png \"tex/{mask}\" interpolate 2 }} texture_map {{ [0 {pigment} {bump} {dry_finish}] [1 {pigment} {bump} {wet_finish}] }} }} double_illuminate"
+                "texture {{ uv_mapping image_pattern {{ png \"tex/{mask}\" interpolate 2 }} texture_map {{ [0 {pigment} {bump} {dry_finish}] [1 {pigment} {bump} {wet_finish}] }} }}"
             )
         } else {
             let name = format!("kind_{}_dry.png", paint.template);
@@ -271,7 +295,7 @@ pub fn write_frame(
                 write_png(&path, &template.textures.dry)?;
             }
             format!(
-                "texture {{ uv_mapping pigment {{ image_map {{ png \"tex/{name}\" interpolate 2 }} }} {bump} {dry_finish} }} double_illuminate"
+                "texture {{ uv_mapping pigment {{ image_map {{ png \"tex/{name}\" interpolate 2 }} }} {bump} {dry_finish} }}"
             )
         };
         mesh2(
@@ -304,9 +328,9 @@ pub fn write_frame(
             // narrower than the drop.
             let r = 0.5 * r;
             if a.distance(b) < 1e-6 {
-                let _ = writeln!(s, "  sphere {{ {}, {:.6} }}", pv(b), r);
+                let _ = writeln!(s, "  sphere {{ {}, {:.4} }}", pv(b), pl(r));
             } else {
-                let _ = writeln!(s, "  cone {{ {}, {:.6}, {}, 0 }}", pv(b), r, pv(a));
+                let _ = writeln!(s, "  cone {{ {}, {:.4}, {}, 0 }}", pv(b), pl(r), pv(a));
             }
         }
         // Motion-blurred streaks are mostly transparent and read as faint
