@@ -61,7 +61,10 @@ fn a_builtin_printed_as_a_scene_file_runs_as_the_builtin() {
     }
     let a = std::fs::read(d.join("from-file/summary.json")).unwrap();
     let b = std::fs::read(d.join("builtin/summary.json")).unwrap();
-    assert!(a == b, "the printed closeup runs differently from the built-in");
+    assert!(
+        a == b,
+        "the printed closeup runs differently from the built-in"
+    );
     let o = rainbough_in(&["scenes", "--toml", "no-such-scene"], &d);
     refused(&o, &["no-such-scene", "closeup"]);
 }

@@ -314,7 +314,13 @@ pub fn write_frame(
             points,
             None,
             triangles,
-            &format!("{WATER} #if (Photons) photons {{ target refraction on reflection on }} #end"),
+            // No regular shadow: light passes clear water, and what the
+            // drops do to it (the caustics) is the photons' to draw. With
+            // photons on, POV-Ray takes a target's regular shadow as
+            // opaque, and a drop seen through a backlit leaf was black.
+            &format!(
+                "{WATER} no_shadow #if (Photons) photons {{ target refraction on reflection on }} #end"
+            ),
         );
     }
     // Falling rain as streaks.
