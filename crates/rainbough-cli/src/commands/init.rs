@@ -24,7 +24,7 @@ pub fn init(args: &InitArgs) -> anyhow::Result<()> {
             "{path} is not a regular file (a link, a FIFO or a device); init writes only regular files"
         )));
     }
-    rainbough::export::write_atomic(&args.path, STARTER.as_bytes())?;
+    rainbough::files::write_atomic(&args.path, STARTER.as_bytes())?;
     eprintln!("wrote {path}; check it with: rainbough validate {path}");
     Ok(())
 }

@@ -93,7 +93,7 @@ pub fn leaf_texture_and_wetness(
 /// [`leaf_texture`]. Over each cell whose water height is above zero, the
 /// normal map (tilted onto the blade's curved surface at that cell) gives
 /// the leaf seen through the drop: its dry colour displaced toward the
-/// drop's centre by [`LENS`] times height times slope (a drop magnifies
+/// drop's centre by `LENS` (1) times height times slope (a drop magnifies
 /// what is under it), a little darker for the water's depth and much
 /// darker where the surface is steep (a drop's rim bends the dark
 /// surroundings into view, and reflects more).

@@ -103,7 +103,7 @@ pub struct StepStats {
     pub substep_dt: f64,
     /// Largest spring strain met, dimensionless.
     pub max_strain: f64,
-    /// Substeps that strained a spring past [`RodParams::max_strain`] and
+    /// Substeps that strained a spring past [`RodParams::max_strain`](super::RodParams::max_strain) and
     /// were taken again as two of half the length (implicit integrators;
     /// see [`RodSystem::step`]). Zero in a step that went as planned.
     pub refined: u32,
@@ -502,7 +502,7 @@ impl RodSystem {
     /// through a large angle in one step, such as a small leaf spun by a
     /// heavy drop on its edge, comes out stretched along the chord. A
     /// substep that leaves a spring strained past
-    /// [`RodParams::max_strain`] is therefore taken again from where it
+    /// [`RodParams::max_strain`](super::RodParams::max_strain) is therefore taken again from where it
     /// started as two substeps of `h / 2`, each refined in turn, up to
     /// [`MAX_REFINEMENTS`] halvings; only then is the system called
     /// unstable. A substep that stays within the limit is kept as it was,
