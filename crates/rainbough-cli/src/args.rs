@@ -55,8 +55,9 @@ pub enum Command {
 /// Arguments of `rainbough scenes`.
 #[derive(clap::Args, Debug)]
 pub struct ScenesArgs {
-    /// Print the built-in scene NAME as a scene file (every field), to start
-    /// a scene of your own from: `rainbough scenes --toml closeup > my.toml`.
+    /// Print the built-in scene NAME as a scene file (every field that is
+    /// set), to start a scene of your own from: `rainbough scenes --toml
+    /// closeup > my.toml`.
     #[arg(long, value_name = "NAME")]
     pub toml: Option<String>,
 }

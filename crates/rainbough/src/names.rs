@@ -16,7 +16,7 @@ use crate::mesh::pieces::PiecePolicy;
 use crate::mesh::{Unit, UpAxis};
 use crate::render::pov::Quality;
 use crate::rod::{DampingModel, Integrator};
-use crate::scene::{Preset, StartState};
+use crate::scene::{Preset, StartState, WaterRoute};
 
 /// An enum with a fixed list of values, each with one name.
 pub trait Named: Copy + Sized + 'static {
@@ -96,6 +96,13 @@ impl Named for StartState {
     }
 }
 
+impl Named for WaterRoute {
+    const ALL: &'static [Self] = &WaterRoute::ALL;
+    fn name(self) -> &'static str {
+        WaterRoute::name(self)
+    }
+}
+
 impl Named for PiecePolicy {
     const ALL: &'static [Self] = &PiecePolicy::ALL;
     fn name(self) -> &'static str {
@@ -137,5 +144,6 @@ mod tests {
         check::<Quality>(|_| None);
         check::<StartState>(serde_name);
         check::<PiecePolicy>(serde_name);
+        check::<WaterRoute>(serde_name);
     }
 }

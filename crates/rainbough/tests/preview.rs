@@ -119,9 +119,9 @@ fn the_closeup_with_caps_matches_its_golden_image() {
 
 #[test]
 fn the_two_routes_draw_the_same_leaf_and_different_water() {
-    // Away from the water the routes agree; over it they differ. The
-    // share of pixels that differ is the water's share of the picture:
-    // some, but far from all (measured: printed below).
+    // The routes differ only in the water: the share of pixels that differ
+    // is the water's share of the picture, some but far from all (measured
+    // 1.26 %: the drops on the leaf, a few pixels across each).
     let maps = closeup_in_the_rain(rainbough::scene::WaterRoute::Maps);
     let caps = closeup_in_the_rain(rainbough::scene::WaterRoute::Caps);
     let differ = maps
@@ -134,5 +134,5 @@ fn the_two_routes_draw_the_same_leaf_and_different_water() {
         "maps and caps differ in {:.2} % of the pixels",
         share * 100.0
     );
-    assert!((0.002..0.2).contains(&share), "share {share}");
+    assert!((0.005..0.05).contains(&share), "share {share}");
 }

@@ -9,7 +9,7 @@ pub fn scenes(args: &ScenesArgs) -> anyhow::Result<()> {
     if let Some(name) = &args.toml {
         let scene = builtin(name)?;
         out!(
-            "# The built-in scene `{name}` (rainbough {}), every field written out.\n{}",
+            "# The built-in scene `{name}` (rainbough {}): every field that is set; a field left\n# out takes its default (docs/scene-format.md).\n{}",
             env!("CARGO_PKG_VERSION"),
             scene.to_toml()
         );

@@ -1,9 +1,11 @@
 //! POV-Ray 3.7 scenes, one per frame (SPEC.md section 7): the deformed
 //! bark as a `mesh2` with normals and UVs, each leaf as a `mesh2` with its
 //! texture of that frame (dry and wet layers blended by the wetness, the
-//! outline as the image's alpha), the water on each leaf as fine caps of
-//! its drops and tails, hanging drops, and the falling rain as faint
-//! tapered streaks.
+//! outline as the image's alpha), the water on each leaf (fine caps of its
+//! drops and tails, or with `render.water = "maps"` the water body of its
+//! maps), hanging drops, and the falling rain as faint tapered streaks,
+//! all from the frame's [`FrameScene`]. Lengths are written in
+//! millimetres (see [`UNITS_PER_METRE`]).
 //!
 //! The look: a late-afternoon sky (bright horizon, blue zenith, a glow
 //! toward the first light) for the water to reflect, mottled ground well
@@ -56,7 +58,7 @@ impl Quality {
 /// keep a ray from meeting the surface it leaves), so in metres a ray that
 /// enters a drop through its base never meets the leaf 30 micrometres above
 /// it, and the drop shows the sky through the leaf like a hole.
-const UNITS_PER_METRE: f64 = 1000.0;
+pub const UNITS_PER_METRE: f64 = 1000.0;
 
 /// A length in POV-Ray units.
 fn pl(metres: f64) -> f64 {

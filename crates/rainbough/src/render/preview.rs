@@ -1,9 +1,12 @@
 //! The preview renderer: a small software rasteriser that draws a frame in
 //! milliseconds, with no outside program. Bark, leaves with their wet
 //! textures of the frame (the outline from the texture's alpha), the water
-//! on the leaves (caps of the drops and their tails, hanging drops) with a
-//! glassy, specular look, rain streaks, and a ground with the scene's
-//! shadow. The camera and first light are the scene's, as for POV-Ray.
+//! on the leaves with a glassy, specular look (by default from the leaf
+//! maps: the leaf magnified and darkened under the height map's surface;
+//! or caps of the drops and their tails, `render.water = "caps"`), hanging
+//! drops, rain streaks, and a ground with the scene's shadow. It draws the
+//! frame's [`FrameScene`]; the camera and first light are the scene's, as
+//! for POV-Ray.
 //!
 //! It is deterministic: the same world gives the same pixels.
 

@@ -98,7 +98,11 @@ impl SpringSet {
             let l0 = self.rest_length[s];
             let n = d / l;
             let stretch = l - l0;
-            max_strain = max_strain.max(stretch.abs() / l0);
+            let strain = stretch.abs() / l0;
+            // NaN (a non-finite node) is kept, unlike with `f64::max`.
+            if strain > max_strain || strain.is_nan() {
+                max_strain = strain;
+            }
             let rate = (v[b] - v[a]).dot(n);
             let force = n * (self.stiffness[s] * stretch + self.damping[s] * rate);
             f[a] += force;
@@ -107,14 +111,19 @@ impl SpringSet {
         max_strain
     }
 
-    /// The largest strain `|l - l0| / l0` of any spring at positions `x`.
+    /// The largest strain `|l - l0| / l0` of any spring at positions `x`;
+    /// NaN if a position is not finite.
     #[must_use]
     pub fn max_strain(&self, x: &[DVec3]) -> f64 {
         let mut max_strain = 0.0f64;
         for s in 0..self.len() {
             let l = (x[self.b[s] as usize] - x[self.a[s] as usize]).length();
             let l0 = self.rest_length[s];
-            max_strain = max_strain.max((l - l0).abs() / l0);
+            let strain = (l - l0).abs() / l0;
+            // NaN (a non-finite node) is kept, unlike with `f64::max`.
+            if strain > max_strain || strain.is_nan() {
+                max_strain = strain;
+            }
         }
         max_strain
     }

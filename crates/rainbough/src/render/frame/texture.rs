@@ -91,12 +91,12 @@ pub fn leaf_texture_and_wetness(
 /// previews' maps route (SPEC.md section 6), under the glassy surface of
 /// the height map that they draw over it. Away from the water it is
 /// [`leaf_texture`]. Over each cell whose water height is above zero, the
-/// normal map (tilted onto the blade's curved surface at that cell) gives
-/// the leaf seen through the drop: its dry colour displaced toward the
-/// drop's centre by `LENS` (1) times height times slope (a drop magnifies
-/// what is under it), a little darker for the water's depth and much
-/// darker where the surface is steep (a drop's rim bends the dark
-/// surroundings into view, and reflects more).
+/// normal map (in the blade's own axes) gives the leaf seen through the
+/// drop: its dry colour displaced toward the drop's centre by `LENS` (1)
+/// times height times slope (a drop magnifies what is under it), a little
+/// darker under any water (0.92) and much darker where the surface is
+/// steep (a drop's rim bends the dark surroundings into view, and reflects
+/// more).
 #[must_use]
 pub fn leaf_texture_with_water(world: &World, k: usize) -> (RgbaImage, GrayImage) {
     let (base, wetness) = leaf_texture_and_wetness(world, k, true);

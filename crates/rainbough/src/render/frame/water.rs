@@ -118,9 +118,8 @@ pub fn leaf_water_from_maps(world: &World, k: usize, closed: bool) -> (Vec<DVec3
         // The four quads that have the wet cell's centre as a corner; a
         // quad is made once, by its first wet corner in row order.
         for (dj, di) in [(1, 1), (1, 0), (0, 1), (0, 0)] {
-            let (Some(qj), Some(qi)) = (j.checked_sub(dj), i.checked_sub(di)) else {
-                continue;
-            };
+            // Wet cells are inside the grid's border: no wrap-around.
+            let (qj, qi) = (j - dj, i - di);
             let corners = [(qj, qi), (qj, qi + 1), (qj + 1, qi + 1), (qj + 1, qi)];
             let [Some(a), Some(b), Some(c), Some(d)] = corners.map(|c| index.get(&c).copied())
             else {
@@ -137,11 +136,18 @@ pub fn leaf_water_from_maps(world: &World, k: usize, closed: bool) -> (Vec<DVec3
                 continue;
             }
             let (top, bot) = (c.map(|v| v[0]), c.map(|v| v[1]));
-            out.1.push([top[0], top[1], top[2]]);
-            out.1.push([top[0], top[2], top[3]]);
-            if closed {
-                out.1.push([bot[0], bot[2], bot[1]]);
-                out.1.push([bot[0], bot[3], bot[2]]);
+            let dry = c.map(|v| v[0] == v[1]);
+            // A triangle of three dry corners is its own bottom: top and
+            // bottom would coincide, a sheet of no thickness, so neither
+            // is made (each edge loses two uses, and the body stays closed).
+            for [a, b, d] in [[0, 1, 2], [0, 2, 3]] {
+                if dry[a] && dry[b] && dry[d] {
+                    continue;
+                }
+                out.1.push([top[a], top[b], top[d]]);
+                if closed {
+                    out.1.push([bot[a], bot[d], bot[b]]);
+                }
             }
         }
     }
@@ -331,6 +337,6 @@ mod tests {
         // here: 5.9 % over), less where they overlap.
         assert!((0.8..=1.1).contains(&(map_volume / expected)));
         // The mesh holds the map: measured 0.2 % under.
-        assert!((volume / (map_volume + sink) - 1.0).abs() < 0.02);
+        assert!((volume / (map_volume + sink) - 1.0).abs() < 0.01);
     }
 }

@@ -515,6 +515,7 @@ impl RodSystem {
         depth: u32,
         stats: &mut StepStats,
     ) -> Result<f64, RodError> {
+        let t0 = self.time;
         let mut start = std::mem::take(&mut self.scratch_rollback);
         start.0.clone_from(&self.positions);
         start.1.clone_from(&self.velocities);
@@ -530,7 +531,7 @@ impl RodSystem {
         if fits || depth >= MAX_REFINEMENTS {
             self.scratch_rollback = start;
             let before = before?;
-            self.time += h;
+            self.time = t0 + h;
             stats.substeps += 1;
             stats.substep_dt = stats.substep_dt.min(h);
             // NaN, if any, goes on to `check_sane`.
@@ -549,7 +550,13 @@ impl RodSystem {
         stats.refined += 1;
         let first = self.implicit_substep(integrator, 0.5 * h, depth + 1, stats)?;
         let second = self.implicit_substep(integrator, 0.5 * h, depth + 1, stats)?;
-        Ok(first.max(second))
+        // The same end time as an unrefined substep, to the bit.
+        self.time = t0 + h;
+        Ok(if first.is_nan() || second.is_nan() {
+            f64::NAN
+        } else {
+            first.max(second)
+        })
     }
 
     /// What to try when a run blows up under the current integrator.

@@ -149,7 +149,8 @@ fn a_step_that_overstrains_a_spring_is_taken_again_in_halves() {
         );
         assert!(stats.refined > 0, "the step was not refined");
         assert_eq!(fine_refined, 0, "the fine steps refined");
-        assert!(strain <= coarse.params.max_strain, "strain {strain}");
+        // Well inside the limit, not just under it (measured 0.012).
+        assert!(strain < 0.1, "strain {strain}");
         assert!(after <= before, "energy {before} -> {after}");
     }
 }
