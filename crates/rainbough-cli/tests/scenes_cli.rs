@@ -8,20 +8,23 @@ use std::path::Path;
 
 use common::{rainbough_in, refused, stderr, temp_dir};
 
+/// The built-in scenes, as the docs list them.
+const BUILTINS: [&str; 7] = [
+    "default",
+    "single-leaf",
+    "closeup",
+    "table1-1",
+    "table1-2",
+    "table1-3",
+    "tree",
+];
+
 #[test]
 fn scenes_lists_the_builtins() {
     let d = temp_dir("scenes");
     let o = rainbough_in(&["scenes"], &d);
     let text = String::from_utf8_lossy(&o.stdout);
-    for name in [
-        "default",
-        "single-leaf",
-        "closeup",
-        "table1-1",
-        "table1-2",
-        "table1-3",
-        "tree",
-    ] {
+    for name in BUILTINS {
         assert!(text.contains(name), "{text}");
     }
 }
@@ -32,15 +35,7 @@ fn a_builtin_printed_as_a_scene_file_runs_as_the_builtin() {
     // runs to the same summary bytes as `--builtin closeup`. A name that
     // is not a built-in is refused with the list.
     let d = temp_dir("scenes-toml");
-    for name in [
-        "default",
-        "single-leaf",
-        "closeup",
-        "table1-1",
-        "table1-2",
-        "table1-3",
-        "tree",
-    ] {
+    for name in BUILTINS {
         let o = rainbough_in(&["scenes", "--toml", name], &d);
         assert!(o.status.success(), "{name}: {}", stderr(&o));
         let file = format!("{name}.toml");
