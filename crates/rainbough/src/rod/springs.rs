@@ -115,17 +115,24 @@ impl SpringSet {
     /// NaN if a position is not finite.
     #[must_use]
     pub fn max_strain(&self, x: &[DVec3]) -> f64 {
-        let mut max_strain = 0.0f64;
+        self.most_strained(x).map_or(0.0, |(_, strain)| strain)
+    }
+
+    /// The most strained spring at positions `x` and its strain (the first
+    /// NaN strain, if a position is not finite); none without springs.
+    #[must_use]
+    pub fn most_strained(&self, x: &[DVec3]) -> Option<(usize, f64)> {
+        let mut worst: Option<(usize, f64)> = None;
         for s in 0..self.len() {
             let l = (x[self.b[s] as usize] - x[self.a[s] as usize]).length();
             let l0 = self.rest_length[s];
             let strain = (l - l0).abs() / l0;
             // NaN (a non-finite node) is kept, unlike with `f64::max`.
-            if strain > max_strain || strain.is_nan() {
-                max_strain = strain;
+            if worst.is_none_or(|(_, m)| strain > m || (strain.is_nan() && !m.is_nan())) {
+                worst = Some((s, strain));
             }
         }
-        max_strain
+        worst
     }
 
     /// The stiffness block `K_e` of spring `s` (the derivative of the force

@@ -247,20 +247,12 @@ impl<'w> FrameScene<'w> {
 
     /// The bark's triangles in the pose.
     pub fn bark_triangles(&self) -> impl Iterator<Item = [DVec3; 3]> + '_ {
-        self.world
-            .bark
-            .triangles
-            .iter()
-            .map(|t| t.map(|i| self.bark[i as usize]))
+        posed(&self.world.bark.triangles, &self.bark)
     }
 
     /// The mesh file's foliage triangles in the pose.
     pub fn foliage_triangles(&self) -> impl Iterator<Item = [DVec3; 3]> + '_ {
-        self.world
-            .foliage
-            .triangles
-            .iter()
-            .map(|t| t.map(|i| self.foliage[i as usize]))
+        posed(&self.world.foliage.triangles, &self.foliage)
     }
 
     /// Leaf `k`'s triangles in the pose, with their texture coordinates.
@@ -298,4 +290,12 @@ impl<'w> FrameScene<'w> {
         let (points, triangles) = &self.leaves[k].water;
         triangles.iter().map(|t| t.map(|i| points[i as usize]))
     }
+}
+
+/// `triangles` with their corners looked up in `positions`.
+fn posed<'a>(
+    triangles: &'a [[u32; 3]],
+    positions: &'a [DVec3],
+) -> impl Iterator<Item = [DVec3; 3]> + 'a {
+    triangles.iter().map(|t| t.map(|i| positions[i as usize]))
 }

@@ -611,15 +611,10 @@ impl RodSystem {
     /// The rod holding the most strained spring now, and that rod's length
     /// (m), for naming it in an error.
     fn worst_spring_rod(&self) -> (RodId, f64) {
-        let (mut worst, mut spring) = (-1.0f64, 0);
-        for s in 0..self.springs.rest_length.len() {
-            let (a, b) = (self.springs.a[s] as usize, self.springs.b[s] as usize);
-            let rest = self.springs.rest_length[s];
-            let strain = ((self.positions[b] - self.positions[a]).length() - rest).abs() / rest;
-            if strain > worst {
-                (worst, spring) = (strain, s);
-            }
-        }
+        let spring = self
+            .springs
+            .most_strained(&self.positions)
+            .map_or(0, |(s, _)| s);
         let rod = self.spring_rod[spring];
         (rod, self.rods.get(rod.0 as usize).map_or(0.0, |r| r.length))
     }
