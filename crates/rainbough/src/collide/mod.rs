@@ -119,6 +119,11 @@ pub struct Collider {
     leaf_now: Vec<Frame>,
     /// Bark (and file foliage) triangles, as vertex indices.
     bark_triangles: Vec<[u32; 3]>,
+    /// Per chunk of [`BARK_CHUNK`] bark triangles: the vertices of its
+    /// triangles, each once, `chunk_vertices[chunk_start[c]..chunk_start[c
+    /// + 1]]`.
+    chunk_start: Vec<usize>,
+    chunk_vertices: Vec<u32>,
     bark_previous: Vec<DVec3>,
     bark_now: Vec<DVec3>,
     top: Bvh,
@@ -186,6 +191,17 @@ impl Collider {
             template_trees.push(Bvh::from_leaves(BvhBuildStrategy::Binned, &boxes));
             template_bounds.push(m.bounds());
         }
+        let mut chunk_start = vec![0];
+        let mut chunk_vertices = Vec::new();
+        for chunk in bark_triangles.chunks(BARK_CHUNK) {
+            let first = chunk_vertices.len();
+            for &v in chunk.iter().flatten() {
+                if !chunk_vertices[first..].contains(&v) {
+                    chunk_vertices.push(v);
+                }
+            }
+            chunk_start.push(chunk_vertices.len());
+        }
         let mut collider = Self {
             template_trees,
             template_bounds,
@@ -193,6 +209,8 @@ impl Collider {
             leaf_previous: leaf_frames.clone(),
             leaf_now: leaf_frames,
             bark_triangles,
+            chunk_start,
+            chunk_vertices,
             bark_previous: bark_positions.clone(),
             bark_now: bark_positions,
             top: Bvh::new(),
@@ -230,19 +248,13 @@ impl Collider {
             boxes.push(self.leaf_box(i, t));
         }
         // Bark triangles in chunks of consecutive ones (neighbours on the
-        // tube): each vertex's sweep box once, then their union per chunk.
-        let sweep: Vec<(DVec3, DVec3)> = self
-            .bark_previous
-            .iter()
-            .zip(&self.bark_now)
-            .map(|(a, b)| (a.min(*b), a.max(*b)))
-            .collect();
-        for chunk in self.bark_triangles.chunks(BARK_CHUNK) {
+        // tube): the union of their vertices' sweeps.
+        for c in 0..self.chunk_start.len() - 1 {
             let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
-            for &v in chunk.iter().flatten() {
-                let (a, b) = sweep[v as usize];
-                lo = lo.min(a);
-                hi = hi.max(b);
+            for &v in &self.chunk_vertices[self.chunk_start[c]..self.chunk_start[c + 1]] {
+                let (a, b) = (self.bark_previous[v as usize], self.bark_now[v as usize]);
+                lo = lo.min(a).min(b);
+                hi = hi.max(a).max(b);
             }
             boxes.push(Aabb::new(
                 lo - DVec3::splat(self.pad),

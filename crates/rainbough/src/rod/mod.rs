@@ -336,6 +336,7 @@ pub struct RodSystem {
     // Scratch of the pipeline.
     scratch_forces: Vec<DVec3>,
     scratch_frames: Vec<Frame>,
+    scratch_lengths: Vec<[f64; 2]>,
     scratch_positions: Vec<DVec3>,
     /// Positions and velocities at the start of an implicit substep, for
     /// taking it again in halves.
@@ -374,6 +375,7 @@ impl RodSystem {
             scratch_positions: Vec::new(),
             scratch_rollback: (Vec::new(), Vec::new()),
             scratch_frames: Vec::new(),
+            scratch_lengths: Vec::new(),
             cache: integrate::Cache::default(),
         })
     }

@@ -28,15 +28,17 @@ const PIVOT_TOLERANCE: f64 = 1e-14;
 #[derive(Clone, Debug, Default)]
 pub struct BlockLdl {
     n: usize,
-    parent: Vec<usize>,
     lp: Vec<usize>,
     li: Vec<usize>,
     lx: Vec<DMat3>,
     d_inv: Vec<DMat3>,
+    /// Per block row `k` of `L`: its nonzero columns `rows[rp[k]..rp[k +
+    /// 1]]`, in an order where each comes after those it depends on (the
+    /// elimination tree's), fixed by the pattern and so found once.
+    rp: Vec<usize>,
+    rows: Vec<usize>,
     // scratch
     lnz: Vec<usize>,
-    flag: Vec<usize>,
-    pattern: Vec<usize>,
     y: Vec<DMat3>,
 }
 
@@ -50,6 +52,28 @@ pub struct NotPositiveDefinite {
 }
 
 const NONE: usize = usize::MAX;
+
+/// Whether this CPU has the AVX2 and FMA instructions, checked once.
+#[cfg(target_arch = "x86_64")]
+fn wide_vectors() -> bool {
+    static WIDE: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *WIDE.get_or_init(|| is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma"))
+}
+
+/// `d -= m y` where the product is known to be symmetric (`m = y^T S`
+/// with `S` symmetric): its upper triangle is computed and mirrored, a
+/// third fewer products than the full one.
+#[inline(always)]
+fn sub_symmetric_product(d: &mut DMat3, m: &DMat3, y: &DMat3) {
+    let row = |r: usize| DVec3::new(m.x_axis[r], m.y_axis[r], m.z_axis[r]);
+    let (m0, m1, m2) = (row(0), row(1), row(2));
+    let (y0, y1, y2) = (y.x_axis, y.y_axis, y.z_axis);
+    let (s00, s01, s02) = (m0.dot(y0), m0.dot(y1), m0.dot(y2));
+    let (s11, s12, s22) = (m1.dot(y1), m1.dot(y2), m2.dot(y2));
+    d.x_axis -= DVec3::new(s00, s01, s02);
+    d.y_axis -= DVec3::new(s01, s11, s12);
+    d.z_axis -= DVec3::new(s02, s12, s22);
+}
 
 /// The pivots of the LDL^T factorisation of a symmetric 3 x 3 matrix.
 fn pivots(m: &DMat3) -> [f64; 3] {
@@ -94,22 +118,82 @@ impl BlockLdl {
             lp[k + 1] = lp[k] + lnz[k];
         }
         let nnz = lp[n];
+        // The row patterns: for row k, the reach of its entries in the
+        // elimination tree, each path stacked so that a node comes before
+        // its ancestors.
+        let mut rp = vec![0usize; n + 1];
+        let mut rows = Vec::with_capacity(nnz);
+        let mut stack = vec![0usize; n];
+        flag.fill(NONE);
+        for k in 0..n {
+            let mut top = n;
+            flag[k] = k;
+            for &row in &bi[bp[k]..bp[k + 1]] {
+                let mut i = row;
+                if i >= k {
+                    continue;
+                }
+                let mut len = 0;
+                while flag[i] != k {
+                    stack[len] = i;
+                    len += 1;
+                    flag[i] = k;
+                    i = parent[i];
+                }
+                while len > 0 {
+                    top -= 1;
+                    len -= 1;
+                    stack[top] = stack[len];
+                }
+            }
+            rows.extend_from_slice(&stack[top..n]);
+            rp[k + 1] = rows.len();
+        }
         Self {
             n,
-            parent,
             lp,
             li: vec![0; nnz],
             lx: vec![DMat3::ZERO; nnz],
             d_inv: vec![DMat3::ZERO; n],
+            rp,
+            rows,
             lnz,
-            flag,
-            pattern: vec![0; n],
             y: vec![DMat3::ZERO; n],
         }
     }
 
     /// Factors the values `bx` (same pattern as the symbolic analysis).
     pub fn factor(
+        &mut self,
+        bp: &[usize],
+        bi: &[usize],
+        bx: &[DMat3],
+    ) -> Result<(), NotPositiveDefinite> {
+        #[cfg(target_arch = "x86_64")]
+        if wide_vectors() {
+            // SAFETY: the CPU has AVX2 and FMA (checked at run time).
+            return unsafe { self.factor_avx2(bp, bi, bx) };
+        }
+        self.factor_portable(bp, bi, bx)
+    }
+
+    /// [`Self::factor`] compiled for AVX2. The arithmetic is the same
+    /// IEEE operations in the same order (nothing is contracted into fused
+    /// multiply-adds), so the factors are bit-identical to the portable
+    /// build's; only the vector width differs.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn factor_avx2(
+        &mut self,
+        bp: &[usize],
+        bi: &[usize],
+        bx: &[DMat3],
+    ) -> Result<(), NotPositiveDefinite> {
+        self.factor_portable(bp, bi, bx)
+    }
+
+    #[inline(always)]
+    fn factor_portable(
         &mut self,
         bp: &[usize],
         bi: &[usize],
@@ -131,34 +215,17 @@ impl BlockLdl {
             // Y = the block column of A above the diagonal, solved against
             // L in elimination-tree order (its pattern: the reach of the
             // column's rows).
-            self.y[k] = DMat3::ZERO;
-            let mut top = n;
-            self.flag[k] = k;
             self.lnz[k] = 0;
+            let mut d = DMat3::ZERO;
             for p in bp[k]..bp[k + 1] {
-                let mut i = bi[p];
-                if i > k {
-                    continue;
-                }
-                self.y[i] += bx[p];
-                let mut len = 0;
-                while self.flag[i] != k {
-                    self.pattern[len] = i;
-                    len += 1;
-                    self.flag[i] = k;
-                    i = self.parent[i];
-                }
-                while len > 0 {
-                    top -= 1;
-                    len -= 1;
-                    self.pattern[top] = self.pattern[len];
+                let i = bi[p];
+                if i < k {
+                    self.y[i] = bx[p];
+                } else if i == k {
+                    d = bx[p];
                 }
             }
-            let mut d = self.y[k];
-            self.y[k] = DMat3::ZERO;
-            while top < n {
-                let i = self.pattern[top];
-                top += 1;
+            for &i in &self.rows[self.rp[k]..self.rp[k + 1]] {
                 let yi = self.y[i];
                 self.y[i] = DMat3::ZERO;
                 let start = self.lp[i];
@@ -169,14 +236,13 @@ impl BlockLdl {
                 }
                 // L_ki = Y_i^T D_i^-1, and D_k -= L_ki Y_i.
                 let l_ki = yi.transpose() * self.d_inv[i];
-                d -= l_ki * yi;
+                sub_symmetric_product(&mut d, &l_ki, &yi);
                 self.li[end] = k;
                 self.lx[end] = l_ki;
                 self.lnz[i] += 1;
             }
-            // D_k is symmetric up to rounding: use its mean with its
-            // transpose.
-            let d = (d + d.transpose()) * 0.5;
+            // D_k is symmetric: A's diagonal blocks are, and so is each
+            // `Y_i^T D_i^-1 Y_i` taken from it.
             for (c, pivot) in pivots(&d).into_iter().enumerate() {
                 if pivot.is_nan() || pivot <= tol {
                     return Err(NotPositiveDefinite {
@@ -274,6 +340,38 @@ mod tests {
                 assert!((x[c] - t).abs() < 1e-12, "{} vs {t}", x[c]);
             }
         }
+    }
+
+    #[test]
+    fn the_avx2_build_factors_to_the_same_bits() {
+        // A banded SPD matrix with irrational-looking entries, so that any
+        // change in rounding would show.
+        let n = 20;
+        let m = 3 * n;
+        let mut a = vec![vec![0.0; m]; m];
+        for i in 0..m {
+            a[i][i] = 7.0 + (i as f64 * 0.37).sin();
+            for off in [1usize, 3, 5, 8] {
+                if i + off < m {
+                    let v = 0.4 * ((i * off) as f64 * 0.91).cos();
+                    a[i][i + off] = v;
+                    a[i + off][i] = v;
+                }
+            }
+        }
+        let (bp, bi, bx) = csc_upper(&a);
+        let mut portable = BlockLdl::symbolic(n, &bp, &bi);
+        portable.factor_portable(&bp, &bi, &bx).unwrap();
+        let mut dispatched = BlockLdl::symbolic(n, &bp, &bi);
+        dispatched.factor(&bp, &bi, &bx).unwrap();
+        let bits = |l: &BlockLdl| -> Vec<u64> {
+            l.lx.iter()
+                .chain(&l.d_inv)
+                .flat_map(|b| b.to_cols_array())
+                .map(f64::to_bits)
+                .collect()
+        };
+        assert_eq!(bits(&portable), bits(&dispatched));
     }
 
     #[test]

@@ -87,26 +87,67 @@ impl SpringSet {
             .sum()
     }
 
+    /// The length of every spring at positions `x` and its reciprocal,
+    /// into `out`. A pass of its own, so that the square roots and
+    /// divisions of different springs overlap instead of each waiting for
+    /// the last.
+    pub(crate) fn lengths(&self, x: &[DVec3], out: &mut Vec<[f64; 2]>) {
+        out.clear();
+        out.extend(self.a.iter().zip(&self.b).map(|(&a, &b)| {
+            let l = (x[b as usize] - x[a as usize]).length();
+            [l, 1.0 / l]
+        }));
+    }
+
+    /// What spring `s` contributes at positions `x` and velocities `v`,
+    /// given its length `l` and `1 / l` ([`Self::lengths`]): its force on
+    /// `a` (and minus it on `b`), its strain and its stiffness block.
+    #[inline(always)]
+    pub(crate) fn terms(
+        &self,
+        s: usize,
+        x: &[DVec3],
+        v: &[DVec3],
+        [l, inv_l]: [f64; 2],
+    ) -> SpringTerms {
+        let (a, b) = (self.a[s] as usize, self.b[s] as usize);
+        let l0 = self.rest_length[s];
+        let n = (x[b] - x[a]) * inv_l;
+        let stretch = l - l0;
+        let rate = (v[b] - v[a]).dot(n);
+        let k = self.stiffness[s];
+        // The geometric part `1 - l0 / l`, dropped under compression so
+        // that the implicit system stays positive definite (Choi and Ko
+        // 2002).
+        let geometric = (stretch * inv_l).max(0.0);
+        SpringTerms {
+            force: n * (k * stretch + self.damping[s] * rate),
+            n,
+            strain: stretch.abs() / l0,
+            axial: k * (1.0 - geometric),
+            lateral: k * geometric,
+        }
+    }
+
+    /// [`Self::terms`], finding the length itself.
+    #[inline(always)]
+    fn terms_here(&self, s: usize, x: &[DVec3], v: &[DVec3]) -> SpringTerms {
+        let l = (x[self.b[s] as usize] - x[self.a[s] as usize]).length();
+        self.terms(s, x, v, [l, 1.0 / l])
+    }
+
     /// Adds spring and dashpot forces to `f`; returns the largest absolute
     /// strain `|l / l0 - 1|` met (for blow-up detection).
     pub fn accumulate_forces(&self, x: &[DVec3], v: &[DVec3], f: &mut [DVec3]) -> f64 {
         let mut max_strain = 0.0f64;
         for s in 0..self.len() {
-            let (a, b) = (self.a[s] as usize, self.b[s] as usize);
-            let d = x[b] - x[a];
-            let l = d.length();
-            let l0 = self.rest_length[s];
-            let n = d / l;
-            let stretch = l - l0;
-            let strain = stretch.abs() / l0;
+            let t = self.terms_here(s, x, v);
             // NaN (a non-finite node) is kept, unlike with `f64::max`.
-            if strain > max_strain || strain.is_nan() {
-                max_strain = strain;
+            if t.strain > max_strain || t.strain.is_nan() {
+                max_strain = t.strain;
             }
-            let rate = (v[b] - v[a]).dot(n);
-            let force = n * (self.stiffness[s] * stretch + self.damping[s] * rate);
-            f[a] += force;
-            f[b] -= force;
+            f[self.a[s] as usize] += t.force;
+            f[self.b[s] as usize] -= t.force;
         }
         max_strain
     }
@@ -136,18 +177,45 @@ impl SpringSet {
     }
 
     /// The stiffness block `K_e` of spring `s` (the derivative of the force
-    /// on `b` by the position of `a`), with the geometric part dropped under
-    /// compression so that the implicit system stays positive definite
-    /// (Choi and Ko 2002), and its unit direction.
+    /// on `b` by the position of `a`) at positions `x`, with the geometric
+    /// part dropped under compression.
+    pub(crate) fn stiffness_block(&self, s: usize, x: &[DVec3]) -> DMat3 {
+        self.terms_here(s, x, x).stiffness()
+    }
+}
+
+/// One spring's force, strain and stiffness at a state
+/// ([`SpringSet::terms`]).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct SpringTerms {
+    /// Spring and dashpot force on the spring's first node, N.
+    pub force: DVec3,
+    /// Unit direction from the first node to the second.
+    pub n: DVec3,
+    /// `|l - l0| / l0` (NaN if a position is not finite).
+    pub strain: f64,
+    /// The stiffness block is `axial n n^T + lateral I`, N/m: `k (1 - g)`
+    /// and `k g`, with the geometric part `g = max(0, 1 - l0 / l)`.
+    pub axial: f64,
+    /// See `axial`.
+    pub lateral: f64,
+}
+
+impl SpringTerms {
+    /// `alpha n n^T + beta I`.
     #[inline]
-    pub(crate) fn stiffness_block(&self, s: usize, x: &[DVec3]) -> (DMat3, DVec3) {
-        let d = x[self.b[s] as usize] - x[self.a[s] as usize];
-        let l = d.length();
-        let n = d / l;
-        let k = self.stiffness[s];
-        let nn = DMat3::from_cols(n * n.x, n * n.y, n * n.z);
-        let geometric = (1.0 - self.rest_length[s] / l).max(0.0);
-        let block = k * (nn + geometric * (DMat3::IDENTITY - nn));
-        (block, n)
+    pub fn outer_plus_identity(n: DVec3, alpha: f64, beta: f64) -> DMat3 {
+        let a = n * alpha;
+        DMat3::from_cols(
+            DVec3::new(a.x * n.x + beta, a.y * n.x, a.z * n.x),
+            DVec3::new(a.x * n.y, a.y * n.y + beta, a.z * n.y),
+            DVec3::new(a.x * n.z, a.y * n.z, a.z * n.z + beta),
+        )
+    }
+
+    /// The stiffness block `K_e`.
+    #[inline]
+    pub fn stiffness(&self) -> DMat3 {
+        Self::outer_plus_identity(self.n, self.axial, self.lateral)
     }
 }

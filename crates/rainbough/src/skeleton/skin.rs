@@ -1,7 +1,7 @@
 //! Linear blend skinning of meshes to rod rings: each vertex follows the
 //! rigid motions of (at most) two rings, blended by weights.
 
-use glam::DVec3;
+use glam::{DAffine3, DVec3};
 
 use crate::rod::{Frame, RingId, RodError, RodId, RodSystem};
 
@@ -100,9 +100,18 @@ impl Skin {
     /// Deformed positions for the given ring motions ([`ring_motions`]).
     pub fn deform(&self, motions: &[Frame], out: &mut Vec<DVec3>) {
         out.clear();
+        if self.rest.is_empty() {
+            return;
+        }
+        // As matrices: a point then costs 9 products instead of a
+        // quaternion's 15.
+        let maps: Vec<DAffine3> = motions
+            .iter()
+            .map(|m| DAffine3::from_rotation_translation(m.rotation, m.origin))
+            .collect();
         out.extend(self.rest.iter().zip(&self.influence).map(|(&p, inf)| {
             inf.iter()
-                .map(|&(ring, w)| w * motions[ring.0 as usize].transform_point(p))
+                .map(|&(ring, w)| w * maps[ring.0 as usize].transform_point3(p))
                 .sum::<DVec3>()
         }));
     }

@@ -43,6 +43,7 @@ use glam::{DMat3, DVec3};
 use serde::{Deserialize, Serialize};
 
 use super::solve::BlockLdl;
+use super::springs::SpringTerms;
 use super::{RodError, RodId, RodRoot, RodSystem};
 
 /// The time integrator of a rod system.
@@ -629,20 +630,26 @@ impl RodSystem {
         let strain = self
             .springs
             .accumulate_forces(&self.positions, &self.velocities, f);
-        if self.params.back_spring_ratio > 0.0 {
-            let mut frames = std::mem::take(&mut self.scratch_frames);
-            self.anchor_frames_into(&mut frames);
-            for (i, fi) in f.iter_mut().enumerate() {
-                if let Some(a) = self.anchors[i] {
-                    let frame = frames[a.rod.0 as usize];
-                    let rest = frame.transform_point(a.local);
-                    *fi -= self.back_stiffness[i] * (self.positions[i] - rest)
-                        + self.back_damping[i] * self.velocities[i];
-                }
-            }
-            self.scratch_frames = frames;
-        }
+        self.add_back_spring_forces(f);
         strain
+    }
+
+    /// Adds the back springs' and back dashpots' forces to `f`.
+    fn add_back_spring_forces(&mut self, f: &mut [DVec3]) {
+        if self.params.back_spring_ratio <= 0.0 {
+            return;
+        }
+        let mut frames = std::mem::take(&mut self.scratch_frames);
+        self.anchor_frames_into(&mut frames);
+        for (i, fi) in f.iter_mut().enumerate() {
+            if let Some(a) = self.anchors[i] {
+                let frame = frames[a.rod.0 as usize];
+                let rest = frame.transform_point(a.local);
+                *fi -= self.back_stiffness[i] * (self.positions[i] - rest)
+                    + self.back_damping[i] * self.velocities[i];
+            }
+        }
+        self.scratch_frames = frames;
     }
 
     fn explicit_substep(&mut self, h: f64, symplectic: bool) -> f64 {
@@ -664,16 +671,12 @@ impl RodSystem {
 
     fn implicit_step(&mut self, h: f64) -> Result<f64, RodError> {
         let mut f = std::mem::take(&mut self.scratch_forces);
-        let strain = self.total_forces(&mut f);
         let mut sys = self.take_implicit();
         // (M + h D + h^2 K) dv = h f - h K (h v).
-        for (blk, &i) in sys.block_node.iter().enumerate() {
-            sys.rhs[blk] = h * f[i];
-        }
         let mut hv = std::mem::take(&mut self.scratch_positions);
         hv.clear();
         hv.extend(self.velocities.iter().map(|v| h * *v));
-        self.assemble(&mut sys, h, Some(&hv));
+        let strain = self.linearise(&mut sys, h, &hv, &mut f);
         self.scratch_positions = hv;
         let result = self.factor_and_solve(&mut sys);
         if result.is_ok() {
@@ -713,7 +716,6 @@ impl RodSystem {
         };
         let c = 2.0 * h / 3.0;
         let mut f = std::mem::take(&mut self.scratch_forces);
-        let strain = self.total_forces(&mut f);
         let mut sys = self.take_implicit();
         let mut d = std::mem::take(&mut self.scratch_positions);
         d.clear();
@@ -722,11 +724,10 @@ impl RodSystem {
                 (self.positions[i] - previous.positions[i]) / 3.0 + c * self.velocities[i]
             }),
         );
+        let strain = self.linearise(&mut sys, c, &d, &mut f);
         for (blk, &i) in sys.block_node.iter().enumerate() {
-            sys.rhs[blk] =
-                c * f[i] - self.masses[i] * (previous.velocities[i] - self.velocities[i]) / 3.0;
+            sys.rhs[blk] -= self.masses[i] * (previous.velocities[i] - self.velocities[i]) / 3.0;
         }
-        self.assemble(&mut sys, c, Some(&d));
         self.scratch_positions = d;
         let result = self.factor_and_solve(&mut sys);
         if result.is_ok() {
@@ -755,7 +756,7 @@ impl RodSystem {
         for s in 0..self.springs.len() {
             let (a, b) = (self.springs.a[s] as usize, self.springs.b[s] as usize);
             let (ba, bb) = (sys.node_block[a], sys.node_block[b]);
-            let (k_e, _) = self.springs.stiffness_block(s, &self.positions);
+            let k_e = self.springs.stiffness_block(s, &self.positions);
             if ba != NONE {
                 sys.bx[sys.diag_slot[ba]] += k_e;
             }
@@ -791,52 +792,70 @@ impl RodSystem {
         }
     }
 
-    /// Fills the block matrix `M + c D + c^2 K` at the current state, where
-    /// `D` holds the mass damping, the back dashpots and the springs'
-    /// dashpots and `K` the springs' stiffness blocks and the back springs.
-    /// With `kd = Some(d)`, also subtracts `c K d` from the right-hand side.
-    fn assemble(&self, sys: &mut Implicit, c: f64, kd: Option<&[DVec3]>) {
-        sys.bx.iter_mut().for_each(|a| *a = DMat3::ZERO);
+    /// Linearises the forces at the current state in one pass over the
+    /// springs: all forces into `f` ([`Self::total_forces`]'s), the block
+    /// matrix `M + c D + c^2 K` into `sys.bx`, where `D` holds the mass
+    /// damping, the back dashpots and the springs' dashpots and `K` the
+    /// springs' stiffness blocks and the back springs, and `c f - c K d`
+    /// into `sys.rhs`. Returns the largest strain.
+    fn linearise(&mut self, sys: &mut Implicit, c: f64, d: &[DVec3], f: &mut Vec<DVec3>) -> f64 {
+        f.clear();
+        f.extend((0..self.positions.len()).map(|i| {
+            self.external[i]
+                + self.masses[i] * (self.params.gravity - self.mass_damping[i] * self.velocities[i])
+        }));
+        sys.bx.fill(DMat3::ZERO);
+        sys.rhs.fill(DVec3::ZERO);
+        let (x, v) = (&self.positions, &self.velocities);
+        let springs = &self.springs;
+        let mut lengths = std::mem::take(&mut self.scratch_lengths);
+        springs.lengths(x, &mut lengths);
+        let mut max_strain = 0.0f64;
+        for (s, &l) in lengths.iter().enumerate() {
+            let t = springs.terms(s, x, v, l);
+            // NaN (a non-finite node) is kept, unlike with `f64::max`.
+            if t.strain > max_strain || t.strain.is_nan() {
+                max_strain = t.strain;
+            }
+            let (a, b) = (springs.a[s] as usize, springs.b[s] as usize);
+            f[a] += t.force;
+            f[b] -= t.force;
+            let (ba, bb) = (sys.node_block[a], sys.node_block[b]);
+            if ba == NONE && bb == NONE {
+                continue;
+            }
+            let block = SpringTerms::outer_plus_identity(
+                t.n,
+                c * (c * t.axial + springs.damping[s]),
+                c * c * t.lateral,
+            );
+            // -c (K d)_a = c K_e (d_b - d_a) goes to a, minus to b.
+            let dd = d[b] - d[a];
+            let kds = c * (t.n * (t.axial * t.n.dot(dd)) + t.lateral * dd);
+            if ba != NONE {
+                sys.bx[sys.diag_slot[ba]] += block;
+                sys.rhs[ba] += kds;
+            }
+            if bb != NONE {
+                sys.bx[sys.diag_slot[bb]] += block;
+                sys.rhs[bb] -= kds;
+            }
+            if let Some(slot) = sys.off_slot[s] {
+                sys.bx[slot] -= block;
+            }
+        }
+        self.scratch_lengths = lengths;
+        self.add_back_spring_forces(f);
         for (blk, &i) in sys.block_node.iter().enumerate() {
             let m = self.masses[i];
             let diag = m * (1.0 + c * self.mass_damping[i])
                 + c * c * self.back_stiffness[i]
                 + c * self.back_damping[i];
-            sys.bx[sys.diag_slot[blk]] += DMat3::from_diagonal(DVec3::splat(diag));
-            if let Some(d) = kd {
-                sys.rhs[blk] -= c * self.back_stiffness[i] * d[i];
-            }
+            let slot = sys.diag_slot[blk];
+            sys.bx[slot] += DMat3::from_diagonal(DVec3::splat(diag));
+            sys.rhs[blk] += c * (f[i] - self.back_stiffness[i] * d[i]);
         }
-        for s in 0..self.springs.len() {
-            let (a, b) = (self.springs.a[s] as usize, self.springs.b[s] as usize);
-            let (ba, bb) = (sys.node_block[a], sys.node_block[b]);
-            if ba == NONE && bb == NONE {
-                continue;
-            }
-            let (k_e, n) = self.springs.stiffness_block(s, &self.positions);
-            let damping = self.springs.damping[s];
-            let nn = DMat3::from_cols(n * n.x, n * n.y, n * n.z);
-            let block = c * c * k_e + c * damping * nn;
-            if ba != NONE {
-                sys.bx[sys.diag_slot[ba]] += block;
-            }
-            if bb != NONE {
-                sys.bx[sys.diag_slot[bb]] += block;
-            }
-            if let Some(slot) = sys.off_slot[s] {
-                sys.bx[slot] -= block;
-            }
-            if let Some(d) = kd {
-                // -c (K d)_a = c K_e (d_b - d_a) goes to a, minus to b.
-                let kds = c * (k_e * (d[b] - d[a]));
-                if ba != NONE {
-                    sys.rhs[ba] += kds;
-                }
-                if bb != NONE {
-                    sys.rhs[bb] -= kds;
-                }
-            }
-        }
+        max_strain
     }
 
     /// Factors the assembled matrix and solves for `sys.rhs` in place.
