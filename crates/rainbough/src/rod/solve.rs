@@ -30,8 +30,11 @@ pub struct BlockLdl {
     n: usize,
     lp: Vec<usize>,
     li: Vec<usize>,
-    lx: Vec<DMat3>,
-    d_inv: Vec<DMat3>,
+    lx: Vec<Block4>,
+    /// `D^-1` per block column, transposed (a symmetric matrix's inverse
+    /// is symmetric only up to rounding, and `L_ki = Y_i^T D_i^-1` is taken
+    /// as `(D_i^-T Y_i)^T`).
+    d_inv_t: Vec<Block4>,
     /// Per block row `k` of `L`: its nonzero columns `rows[rp[k]..rp[k +
     /// 1]]`, in an order where each comes after those it depends on (the
     /// elimination tree's), fixed by the pattern and so found once.
@@ -39,7 +42,7 @@ pub struct BlockLdl {
     rows: Vec<usize>,
     // scratch
     lnz: Vec<usize>,
-    y: Vec<DMat3>,
+    y: Vec<Block4>,
 }
 
 /// The factorisation met a pivot that is not positive.
@@ -58,21 +61,6 @@ const NONE: usize = usize::MAX;
 fn wide_vectors() -> bool {
     static WIDE: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
     *WIDE.get_or_init(|| is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma"))
-}
-
-/// `d -= m y` where the product is known to be symmetric (`m = y^T S`
-/// with `S` symmetric): its upper triangle is computed and mirrored, a
-/// third fewer products than the full one.
-#[inline(always)]
-fn sub_symmetric_product(d: &mut DMat3, m: &DMat3, y: &DMat3) {
-    let row = |r: usize| DVec3::new(m.x_axis[r], m.y_axis[r], m.z_axis[r]);
-    let (m0, m1, m2) = (row(0), row(1), row(2));
-    let (y0, y1, y2) = (y.x_axis, y.y_axis, y.z_axis);
-    let (s00, s01, s02) = (m0.dot(y0), m0.dot(y1), m0.dot(y2));
-    let (s11, s12, s22) = (m1.dot(y1), m1.dot(y2), m2.dot(y2));
-    d.x_axis -= DVec3::new(s00, s01, s02);
-    d.y_axis -= DVec3::new(s01, s11, s12);
-    d.z_axis -= DVec3::new(s02, s12, s22);
 }
 
 /// The pivots of the LDL^T factorisation of a symmetric 3 x 3 matrix.
@@ -153,12 +141,12 @@ impl BlockLdl {
             n,
             lp,
             li: vec![0; nnz],
-            lx: vec![DMat3::ZERO; nnz],
-            d_inv: vec![DMat3::ZERO; n],
+            lx: vec![Block4::ZERO; nnz],
+            d_inv_t: vec![Block4::ZERO; n],
             rp,
             rows,
             lnz,
-            y: vec![DMat3::ZERO; n],
+            y: vec![Block4::ZERO; n],
         }
     }
 
@@ -216,33 +204,35 @@ impl BlockLdl {
             // L in elimination-tree order (its pattern: the reach of the
             // column's rows).
             self.lnz[k] = 0;
-            let mut d = DMat3::ZERO;
+            let mut d = Block4::ZERO;
             for p in bp[k]..bp[k + 1] {
                 let i = bi[p];
                 if i < k {
-                    self.y[i] = bx[p];
+                    self.y[i] = Block4::from_mat(&bx[p]);
                 } else if i == k {
-                    d = bx[p];
+                    d = Block4::from_mat(&bx[p]);
                 }
             }
             for &i in &self.rows[self.rp[k]..self.rp[k + 1]] {
                 let yi = self.y[i];
-                self.y[i] = DMat3::ZERO;
+                self.y[i] = Block4::ZERO;
                 let start = self.lp[i];
                 let end = start + self.lnz[i];
                 for p in start..end {
                     let r = self.li[p];
-                    self.y[r] -= self.lx[p] * yi;
+                    self.y[r].sub_product(&self.lx[p], &yi);
                 }
                 // L_ki = Y_i^T D_i^-1, and D_k -= L_ki Y_i.
-                let l_ki = yi.transpose() * self.d_inv[i];
-                sub_symmetric_product(&mut d, &l_ki, &yi);
+                let l_ki = self.d_inv_t[i].product(&yi).transpose();
+                d.sub_product(&l_ki, &yi);
                 self.li[end] = k;
                 self.lx[end] = l_ki;
                 self.lnz[i] += 1;
             }
-            // D_k is symmetric: A's diagonal blocks are, and so is each
-            // `Y_i^T D_i^-1 Y_i` taken from it.
+            // D_k is symmetric up to rounding: use its mean with its
+            // transpose.
+            let d = d.to_mat();
+            let d = (d + d.transpose()) * 0.5;
             for (c, pivot) in pivots(&d).into_iter().enumerate() {
                 if pivot.is_nan() || pivot <= tol {
                     return Err(NotPositiveDefinite {
@@ -251,7 +241,7 @@ impl BlockLdl {
                     });
                 }
             }
-            self.d_inv[k] = d.inverse();
+            self.d_inv_t[k] = Block4::from_mat(&d.inverse().transpose());
         }
         Ok(())
     }
@@ -262,19 +252,98 @@ impl BlockLdl {
         for j in 0..n {
             let bj = b[j];
             for p in self.lp[j]..self.lp[j + 1] {
-                b[self.li[p]] -= self.lx[p] * bj;
+                b[self.li[p]] -= self.lx[p].mul_vec(bj);
             }
         }
         for j in 0..n {
-            b[j] = self.d_inv[j] * b[j];
+            b[j] = self.d_inv_t[j].transpose_mul_vec(b[j]);
         }
         for j in (0..n).rev() {
             let mut bj = b[j];
             for p in self.lp[j]..self.lp[j + 1] {
-                bj -= self.lx[p].transpose() * b[self.li[p]];
+                bj -= self.lx[p].transpose_mul_vec(b[self.li[p]]);
             }
             b[j] = bj;
         }
+    }
+}
+
+/// A 3 x 3 block as three columns of four lanes, the fourth zero, so that
+/// its products run in vector registers.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C, align(32))]
+struct Block4([[f64; 4]; 3]);
+
+impl Block4 {
+    const ZERO: Self = Self([[0.0; 4]; 3]);
+
+    #[inline(always)]
+    fn from_mat(m: &DMat3) -> Self {
+        let c = |v: DVec3| [v.x, v.y, v.z, 0.0];
+        Self([c(m.x_axis), c(m.y_axis), c(m.z_axis)])
+    }
+
+    #[inline(always)]
+    fn to_mat(self) -> DMat3 {
+        let c = |v: [f64; 4]| DVec3::new(v[0], v[1], v[2]);
+        DMat3::from_cols(c(self.0[0]), c(self.0[1]), c(self.0[2]))
+    }
+
+    #[inline(always)]
+    fn transpose(self) -> Self {
+        let m = self.0;
+        Self(std::array::from_fn(|j| [m[0][j], m[1][j], m[2][j], 0.0]))
+    }
+
+    /// `self b`.
+    #[inline(always)]
+    fn product(&self, b: &Self) -> Self {
+        let a = &self.0;
+        let mut out = [[0.0; 4]; 3];
+        for (o, bj) in out.iter_mut().zip(&b.0) {
+            let (x, y, z) = (bj[0], bj[1], bj[2]);
+            let mut col = [0.0; 4];
+            for r in 0..4 {
+                col[r] = a[0][r] * x;
+            }
+            for r in 0..4 {
+                col[r] += a[1][r] * y;
+            }
+            for r in 0..4 {
+                col[r] += a[2][r] * z;
+            }
+            *o = col;
+        }
+        Self(out)
+    }
+
+    /// `self -= a b`.
+    #[inline(always)]
+    fn sub_product(&mut self, a: &Self, b: &Self) {
+        let p = a.product(b);
+        for (c, pc) in self.0.iter_mut().zip(&p.0) {
+            for r in 0..4 {
+                c[r] -= pc[r];
+            }
+        }
+    }
+
+    /// `self v`.
+    #[inline(always)]
+    fn mul_vec(&self, v: DVec3) -> DVec3 {
+        let a = &self.0;
+        let r = |i: usize| a[0][i] * v.x + a[1][i] * v.y + a[2][i] * v.z;
+        DVec3::new(r(0), r(1), r(2))
+    }
+
+    /// `self^T v`.
+    #[inline(always)]
+    fn transpose_mul_vec(&self, v: DVec3) -> DVec3 {
+        let c = |j: usize| {
+            let a = self.0[j];
+            a[0] * v.x + a[1] * v.y + a[2] * v.z
+        };
+        DVec3::new(c(0), c(1), c(2))
     }
 }
 
@@ -366,8 +435,8 @@ mod tests {
         dispatched.factor(&bp, &bi, &bx).unwrap();
         let bits = |l: &BlockLdl| -> Vec<u64> {
             l.lx.iter()
-                .chain(&l.d_inv)
-                .flat_map(|b| b.to_cols_array())
+                .chain(&l.d_inv_t)
+                .flat_map(|b| b.0.into_iter().flatten())
                 .map(f64::to_bits)
                 .collect()
         };
