@@ -106,6 +106,7 @@ fn fast_drops_never_tunnel_through_a_moving_leaf() {
         vec![0],
         vec![before],
         Vec::new(),
+        rainbough::skeleton::skin::Skin::default(),
         Vec::new(),
         0.1,
     );

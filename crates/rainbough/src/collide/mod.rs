@@ -9,8 +9,14 @@
 //!   built once (a leaf is a rigid plate, so its triangles never move in
 //!   that frame);
 //! - one tree over the leaves (their boxes swept from the last pose to
-//!   this one) and the bark triangles (likewise swept), refitted every
-//!   step.
+//!   this one) and chunks of bark triangles (likewise swept), refitted
+//!   every step.
+//!
+//! The bark is skinned to the rods' rings (each vertex a blend of the rigid
+//! motions of two rings), and only where a drop may hit it: a chunk's box
+//! is bounded from the motions of the rings its vertices follow (a blend of
+//! rigid motions of a point lies between the points they carry it to), and
+//! the vertices of a chunk are placed when a drop's sweep meets that box.
 //!
 //! Each drop is tested as the segment it swept in the step, so a fast drop
 //! cannot pass through a thin leaf between two steps. The test is made in
@@ -24,14 +30,15 @@
 
 pub mod impact;
 
-use glam::DVec3;
+use glam::{DAffine3, DMat3, DVec3};
 use parry3d_f64::bounding_volume::Aabb;
 use parry3d_f64::partitioning::{Bvh, BvhBuildStrategy, BvhWorkspace};
 use parry3d_f64::query::Ray;
 use rayon::prelude::*;
 
 use crate::leaf::LeafTemplate;
-use crate::rod::Frame;
+use crate::rod::{Frame, RingId};
+use crate::skeleton::skin::Skin;
 
 /// Boxes are padded by this share of the scene's size against rounding.
 const PAD: f64 = 1e-9;
@@ -119,13 +126,25 @@ pub struct Collider {
     leaf_now: Vec<Frame>,
     /// Bark (and file foliage) triangles, as vertex indices.
     bark_triangles: Vec<[u32; 3]>,
+    /// The bark's vertices at rest and the rings each follows.
+    bark_skin: Skin,
     /// Per chunk of [`BARK_CHUNK`] bark triangles: the vertices of its
     /// triangles, each once, `chunk_vertices[chunk_start[c]..chunk_start[c
-    /// + 1]]`.
+    /// + 1]]`, and its triangles' corners as indices into that list.
     chunk_start: Vec<usize>,
     chunk_vertices: Vec<u32>,
-    bark_previous: Vec<DVec3>,
-    bark_now: Vec<DVec3>,
+    chunk_corners: Vec<[u8; 3]>,
+    /// Per chunk: for each ring its vertices follow, the box (centre,
+    /// half size) of those vertices at rest, `ring_boxes[ring_box_start[c]
+    /// ..ring_box_start[c + 1]]`.
+    ring_box_start: Vec<usize>,
+    ring_boxes: Vec<(RingId, DVec3, DVec3)>,
+    /// The rings' rigid motions from rest at the start and the end of the
+    /// step, and the same as matrices.
+    rings_previous: Vec<Frame>,
+    rings_now: Vec<Frame>,
+    maps_previous: Vec<DAffine3>,
+    maps_now: Vec<DAffine3>,
     top: Bvh,
     workspace: BvhWorkspace,
     pad: f64,
@@ -136,14 +155,29 @@ pub struct Collider {
 pub(crate) struct ColliderState {
     leaf_previous: Vec<Frame>,
     leaf_now: Vec<Frame>,
-    bark_previous: Vec<DVec3>,
-    bark_now: Vec<DVec3>,
+    rings_previous: Vec<Frame>,
+    rings_now: Vec<Frame>,
 }
 
 /// Bark triangles per entry of the top tree: consecutive triangles of a
 /// tube are neighbours, and testing a few more triangles per candidate is
-/// cheaper than keeping thousands of entries up to date every step.
+/// cheaper than keeping thousands of entries up to date every step. At
+/// most 48 vertices, so a chunk's corners fit in a byte.
 const BARK_CHUNK: usize = 16;
+
+fn affines(frames: &[Frame]) -> Vec<DAffine3> {
+    frames
+        .iter()
+        .map(|m| DAffine3::from_rotation_translation(m.rotation, m.origin))
+        .collect()
+}
+
+/// The box (centre, half size) holding the box `(c, h)` moved by `map`.
+fn moved_box(map: &DAffine3, c: DVec3, h: DVec3) -> (DVec3, DVec3) {
+    let m = map.matrix3;
+    let abs = DMat3::from_cols(m.x_axis.abs(), m.y_axis.abs(), m.z_axis.abs());
+    (map.transform_point3(c), abs * h)
+}
 
 fn aabb_of(points: impl IntoIterator<Item = DVec3>, pad: f64) -> Aabb {
     let mut lo = DVec3::splat(f64::INFINITY);
@@ -155,27 +189,19 @@ fn aabb_of(points: impl IntoIterator<Item = DVec3>, pad: f64) -> Aabb {
     Aabb::new(lo - DVec3::splat(pad), hi + DVec3::splat(pad))
 }
 
-fn box_corners(lo: DVec3, hi: DVec3) -> [DVec3; 8] {
-    std::array::from_fn(|k| {
-        DVec3::new(
-            if k & 1 == 0 { lo.x } else { hi.x },
-            if k & 2 == 0 { lo.y } else { hi.y },
-            if k & 4 == 0 { lo.z } else { hi.z },
-        )
-    })
-}
-
 impl Collider {
     /// Builds the trees: leaf kinds (`templates`), the leaves (`leaf_template`
     /// the kind of each, `leaf_frames` their frames now), and the bark
-    /// triangles over `bark_positions`. `size` is the scene's size, m.
+    /// triangles over the vertices of `bark_skin` with the rings' motions
+    /// from rest now (`ring_motions`). `size` is the scene's size, m.
     #[must_use]
     pub fn new(
         templates: &[LeafTemplate],
         leaf_template: Vec<usize>,
         leaf_frames: Vec<Frame>,
         bark_triangles: Vec<[u32; 3]>,
-        bark_positions: Vec<DVec3>,
+        bark_skin: Skin,
+        ring_motions: Vec<Frame>,
         size: f64,
     ) -> Self {
         let pad = PAD * size.max(1e-3);
@@ -193,15 +219,50 @@ impl Collider {
         }
         let mut chunk_start = vec![0];
         let mut chunk_vertices = Vec::new();
+        let mut chunk_corners = Vec::with_capacity(bark_triangles.len());
+        let mut ring_box_start = vec![0];
+        let mut ring_boxes = Vec::new();
+        let (rest, influence) = (bark_skin.rest(), bark_skin.influences());
         for chunk in bark_triangles.chunks(BARK_CHUNK) {
             let first = chunk_vertices.len();
-            for &v in chunk.iter().flatten() {
-                if !chunk_vertices[first..].contains(&v) {
-                    chunk_vertices.push(v);
-                }
+            for tri in chunk {
+                chunk_corners.push(tri.map(|v| {
+                    let local = match chunk_vertices[first..].iter().position(|&u| u == v) {
+                        Some(k) => k,
+                        None => {
+                            chunk_vertices.push(v);
+                            chunk_vertices.len() - 1 - first
+                        }
+                    };
+                    local as u8
+                }));
             }
             chunk_start.push(chunk_vertices.len());
+            // The rest box of the vertices that follow each ring.
+            let mut boxes: Vec<(RingId, DVec3, DVec3)> = Vec::new();
+            for &v in &chunk_vertices[first..] {
+                let p = rest[v as usize];
+                for &(ring, w) in &influence[v as usize] {
+                    if w <= 0.0 {
+                        continue;
+                    }
+                    match boxes.iter_mut().find(|b| b.0 == ring) {
+                        Some(b) => {
+                            b.1 = b.1.min(p);
+                            b.2 = b.2.max(p);
+                        }
+                        None => boxes.push((ring, p, p)),
+                    }
+                }
+            }
+            ring_boxes.extend(
+                boxes
+                    .into_iter()
+                    .map(|(ring, lo, hi)| (ring, 0.5 * (lo + hi), 0.5 * (hi - lo))),
+            );
+            ring_box_start.push(ring_boxes.len());
         }
+        let maps = affines(&ring_motions);
         let mut collider = Self {
             template_trees,
             template_bounds,
@@ -209,10 +270,16 @@ impl Collider {
             leaf_previous: leaf_frames.clone(),
             leaf_now: leaf_frames,
             bark_triangles,
+            bark_skin,
             chunk_start,
             chunk_vertices,
-            bark_previous: bark_positions.clone(),
-            bark_now: bark_positions,
+            chunk_corners,
+            ring_box_start,
+            ring_boxes,
+            rings_previous: ring_motions.clone(),
+            rings_now: ring_motions,
+            maps_previous: maps.clone(),
+            maps_now: maps,
             top: Bvh::new(),
             workspace: BvhWorkspace::default(),
             pad,
@@ -248,13 +315,19 @@ impl Collider {
             boxes.push(self.leaf_box(i, t));
         }
         // Bark triangles in chunks of consecutive ones (neighbours on the
-        // tube): the union of their vertices' sweeps.
+        // tube): each vertex lies between the points its rings' rigid
+        // motions carry it to, so within the union of the chunk's rest
+        // boxes per ring, each moved by its ring, at both ends of the step.
         for c in 0..self.chunk_start.len() - 1 {
             let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
-            for &v in &self.chunk_vertices[self.chunk_start[c]..self.chunk_start[c + 1]] {
-                let (a, b) = (self.bark_previous[v as usize], self.bark_now[v as usize]);
-                lo = lo.min(a).min(b);
-                hi = hi.max(a).max(b);
+            for &(ring, centre, half) in
+                &self.ring_boxes[self.ring_box_start[c]..self.ring_box_start[c + 1]]
+            {
+                for maps in [&self.maps_previous, &self.maps_now] {
+                    let (c, h) = moved_box(&maps[ring.0 as usize], centre, half);
+                    lo = lo.min(c - h);
+                    hi = hi.max(c + h);
+                }
             }
             boxes.push(Aabb::new(
                 lo - DVec3::splat(self.pad),
@@ -266,20 +339,27 @@ impl Collider {
 
     fn leaf_box(&self, i: usize, template: usize) -> Aabb {
         let (lo, hi) = self.template_bounds[template];
-        let corners = box_corners(lo, hi);
+        let (centre, half) = (0.5 * (lo + hi), 0.5 * (hi - lo));
         let (a, b) = (self.leaf_previous[i], self.leaf_now[i]);
         // Between the two poses the blade may swing outside both boxes by
-        // up to the largest corner displacement: pad by it.
-        let mut swing: f64 = 0.0;
-        for c in corners {
-            swing = swing.max(a.transform_point(c).distance(b.transform_point(c)));
+        // up to the largest displacement of a point of its box: at most
+        // the origin's plus |R_b - R_a| = 2 sin(theta / 2) times the
+        // farthest corner's distance, with theta the turn between them.
+        let cos_half = a.rotation.dot(b.rotation).abs().min(1.0);
+        let turn = 2.0 * (1.0 - cos_half * cos_half).sqrt();
+        let swing = a.origin.distance(b.origin) + turn * (centre.length() + half.length());
+        let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+        for f in [a, b] {
+            let (c, h) = moved_box(
+                &DAffine3::from_rotation_translation(f.rotation, f.origin),
+                centre,
+                half,
+            );
+            lo = lo.min(c - h);
+            hi = hi.max(c + h);
         }
-        aabb_of(
-            corners
-                .iter()
-                .flat_map(|&c| [a.transform_point(c), b.transform_point(c)]),
-            self.pad + 0.5 * swing,
-        )
+        let pad = DVec3::splat(self.pad + 0.5 * swing);
+        Aabb::new(lo - pad, hi + pad)
     }
 
     /// The poses at the start and the end of the last step, for a
@@ -288,8 +368,8 @@ impl Collider {
         ColliderState {
             leaf_previous: self.leaf_previous.clone(),
             leaf_now: self.leaf_now.clone(),
-            bark_previous: self.bark_previous.clone(),
-            bark_now: self.bark_now.clone(),
+            rings_previous: self.rings_previous.clone(),
+            rings_now: self.rings_now.clone(),
         }
     }
 
@@ -297,34 +377,43 @@ impl Collider {
     /// them (its shape, made at build, is the same).
     pub(crate) fn restore_dynamic_state(&mut self, state: ColliderState) -> Result<(), String> {
         if state.leaf_now.len() != self.leaf_now.len()
-            || state.bark_now.len() != self.bark_now.len()
+            || state.rings_now.len() != self.rings_now.len()
             || state.leaf_previous.len() != state.leaf_now.len()
-            || state.bark_previous.len() != state.bark_now.len()
+            || state.rings_previous.len() != state.rings_now.len()
         {
             return Err("the saved collision geometry has another size".into());
         }
         self.leaf_previous = state.leaf_previous;
         self.leaf_now = state.leaf_now;
-        self.bark_previous = state.bark_previous;
-        self.bark_now = state.bark_now;
-        let boxes = self.top_boxes();
-        for (k, b) in boxes.into_iter().enumerate() {
-            self.top.insert_or_update_partially(b, k as u32, 0.0);
-        }
-        self.top.refit(&mut self.workspace);
+        self.maps_previous = affines(&state.rings_previous);
+        self.maps_now = affines(&state.rings_now);
+        self.rings_previous = state.rings_previous;
+        self.rings_now = state.rings_now;
+        self.refit();
         Ok(())
     }
 
-    /// Moves the geometry to its new pose (leaf frames and bark vertex
-    /// positions) and refits the top tree; the old pose becomes the start
-    /// of the next sweep.
-    pub fn update(&mut self, leaf_frames: &[Frame], bark_positions: &[DVec3]) {
+    /// Moves the geometry to its new pose (leaf frames, and the rings'
+    /// rigid motions from rest that the bark follows) and refits the top
+    /// tree; the old pose becomes the start of the next sweep.
+    pub fn update(&mut self, leaf_frames: &[Frame], ring_motions: &[Frame]) {
         std::mem::swap(&mut self.leaf_previous, &mut self.leaf_now);
         self.leaf_now.clear();
         self.leaf_now.extend_from_slice(leaf_frames);
-        std::mem::swap(&mut self.bark_previous, &mut self.bark_now);
-        self.bark_now.clear();
-        self.bark_now.extend_from_slice(bark_positions);
+        std::mem::swap(&mut self.rings_previous, &mut self.rings_now);
+        self.rings_now.clear();
+        self.rings_now.extend_from_slice(ring_motions);
+        std::mem::swap(&mut self.maps_previous, &mut self.maps_now);
+        self.maps_now.clear();
+        self.maps_now.extend(
+            ring_motions
+                .iter()
+                .map(|m| DAffine3::from_rotation_translation(m.rotation, m.origin)),
+        );
+        self.refit();
+    }
+
+    fn refit(&mut self) {
         let boxes = self.top_boxes();
         for (k, b) in boxes.into_iter().enumerate() {
             self.top.insert_or_update_partially(b, k as u32, 0.0);
@@ -352,16 +441,10 @@ impl Collider {
                 {
                     best = Some(h);
                 }
-            } else {
-                let first = (k - leaves) * BARK_CHUNK;
-                let last = (first + BARK_CHUNK).min(self.bark_triangles.len());
-                for t in first..last {
-                    if let Some(h) = self.cast_bark(t, p0, p1)
-                        && best.is_none_or(|b| h.0 < b.0)
-                    {
-                        best = Some(h);
-                    }
-                }
+            } else if let Some(h) = self.cast_chunk(k - leaves, p0, p1)
+                && best.is_none_or(|b| h.0 < b.0)
+            {
+                best = Some(h);
             }
         }
         best
@@ -409,14 +492,48 @@ impl Collider {
         Some((s, point, Target::Leaf { leaf, local, uv }))
     }
 
-    fn cast_bark(&self, triangle: usize, p0: DVec3, p1: DVec3) -> Option<(f64, DVec3, Target)> {
-        let tri = self.bark_triangles[triangle];
-        let now = tri.map(|i| self.bark_now[i as usize]);
-        let before = tri.map(|i| self.bark_previous[i as usize]);
-        let shift = (now[0] + now[1] + now[2] - before[0] - before[1] - before[2]) / 3.0;
-        let (s, weights) = segment_triangle(p0 + shift, p1, now)?;
-        let point = (0..3).map(|j| weights[j] * now[j]).sum::<DVec3>();
-        Some((s, point, Target::Bark { triangle, weights }))
+    /// The first hit of the segment on a chunk of bark triangles, whose
+    /// vertices are placed now at both ends of the step. Each triangle is
+    /// tested at its new position against the segment shifted by the
+    /// triangle's own displacement in the step.
+    fn cast_chunk(&self, chunk: usize, p0: DVec3, p1: DVec3) -> Option<(f64, DVec3, Target)> {
+        let vertices = &self.chunk_vertices[self.chunk_start[chunk]..self.chunk_start[chunk + 1]];
+        let (rest, influence) = (self.bark_skin.rest(), self.bark_skin.influences());
+        let place = |maps: &[DAffine3], v: u32| -> DVec3 {
+            let p = rest[v as usize];
+            influence[v as usize]
+                .iter()
+                .map(|&(ring, w)| w * maps[ring.0 as usize].transform_point3(p))
+                .sum()
+        };
+        let mut now = [DVec3::ZERO; 3 * BARK_CHUNK];
+        let mut before = [DVec3::ZERO; 3 * BARK_CHUNK];
+        for (k, &v) in vertices.iter().enumerate() {
+            now[k] = place(&self.maps_now, v);
+            before[k] = place(&self.maps_previous, v);
+        }
+        let first = chunk * BARK_CHUNK;
+        let last = (first + BARK_CHUNK).min(self.bark_triangles.len());
+        let mut best: Option<(f64, DVec3, Target)> = None;
+        for triangle in first..last {
+            let corners = self.chunk_corners[triangle];
+            let tri_now = corners.map(|c| now[c as usize]);
+            let tri_before = corners.map(|c| before[c as usize]);
+            let shift = (tri_now[0] + tri_now[1] + tri_now[2]
+                - tri_before[0]
+                - tri_before[1]
+                - tri_before[2])
+                / 3.0;
+            let Some((s, weights)) = segment_triangle(p0 + shift, p1, tri_now) else {
+                continue;
+            };
+            if best.is_some_and(|b| b.0 <= s) {
+                continue;
+            }
+            let point = (0..3).map(|j| weights[j] * tri_now[j]).sum::<DVec3>();
+            best = Some((s, point, Target::Bark { triangle, weights }));
+        }
+        best
     }
 
     /// The first hit of every drop's sweep (`previous[i] -> position[i]`),

@@ -14,7 +14,7 @@ use crate::rain::{MAX_DROPS_IN_AIR, Rain};
 use crate::rod::{RingId, RodError, RodId, RodParams, RodSystem};
 use crate::scene::{BranchSource, ResolvedModel, Scene, SceneError, StartState};
 use crate::skeleton::procedural::tube_mesh;
-use crate::skeleton::skin::Skin;
+use crate::skeleton::skin::{Skin, ring_motions};
 use crate::skeleton::{Skeleton, SkeletonError, extract};
 use crate::water::{WaterEvents, WaterLedger};
 
@@ -395,7 +395,8 @@ fn build_collider(
         leaves.iter().map(|l| l.template).collect(),
         leaf_frames,
         bark_triangles,
-        bark_positions,
+        Skin::from_influences(bark_positions, bark_influences.clone()),
+        ring_motions(rods),
         size,
     );
     Collision {

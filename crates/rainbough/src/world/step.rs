@@ -315,13 +315,7 @@ impl World {
     /// pose.
     fn step_refit(&mut self) {
         let frames: Vec<_> = self.leaves.iter().map(|l| l.frame(&self.rods)).collect();
-        let motions = ring_motions(&self.rods);
-        let mut bark = Vec::new();
-        let mut foliage = Vec::new();
-        self.bark_skin.deform(&motions, &mut bark);
-        self.foliage_skin.deform(&motions, &mut foliage);
-        bark.extend_from_slice(&foliage);
-        self.collider.update(&frames, &bark);
+        self.collider.update(&frames, &ring_motions(&self.rods));
     }
 
     /// Brings every leaf's height, normal and wetness maps up to the water
