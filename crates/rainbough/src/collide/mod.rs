@@ -140,9 +140,7 @@ pub struct Collider {
     ring_box_start: Vec<usize>,
     ring_boxes: Vec<(RingId, DVec3, DVec3)>,
     /// The rings' rigid motions from rest at the start and the end of the
-    /// step, and the same as matrices.
-    rings_previous: Vec<Frame>,
-    rings_now: Vec<Frame>,
+    /// step.
     maps_previous: Vec<DAffine3>,
     maps_now: Vec<DAffine3>,
     top: Bvh,
@@ -155,8 +153,8 @@ pub struct Collider {
 pub(crate) struct ColliderState {
     leaf_previous: Vec<Frame>,
     leaf_now: Vec<Frame>,
-    rings_previous: Vec<Frame>,
-    rings_now: Vec<Frame>,
+    maps_previous: Vec<DAffine3>,
+    maps_now: Vec<DAffine3>,
 }
 
 /// Bark triangles per entry of the top tree: consecutive triangles of a
@@ -164,13 +162,6 @@ pub(crate) struct ColliderState {
 /// cheaper than keeping thousands of entries up to date every step. At
 /// most 48 vertices, so a chunk's corners fit in a byte.
 const BARK_CHUNK: usize = 16;
-
-fn affines(frames: &[Frame]) -> Vec<DAffine3> {
-    frames
-        .iter()
-        .map(|m| DAffine3::from_rotation_translation(m.rotation, m.origin))
-        .collect()
-}
 
 /// The box (centre, half size) holding the box `(c, h)` moved by `map`.
 fn moved_box(map: &DAffine3, c: DVec3, h: DVec3) -> (DVec3, DVec3) {
@@ -201,7 +192,7 @@ impl Collider {
         leaf_frames: Vec<Frame>,
         bark_triangles: Vec<[u32; 3]>,
         bark_skin: Skin,
-        ring_motions: Vec<Frame>,
+        ring_motions: Vec<DAffine3>,
         size: f64,
     ) -> Self {
         let pad = PAD * size.max(1e-3);
@@ -262,7 +253,6 @@ impl Collider {
             );
             ring_box_start.push(ring_boxes.len());
         }
-        let maps = affines(&ring_motions);
         let mut collider = Self {
             template_trees,
             template_bounds,
@@ -276,10 +266,8 @@ impl Collider {
             chunk_corners,
             ring_box_start,
             ring_boxes,
-            rings_previous: ring_motions.clone(),
-            rings_now: ring_motions,
-            maps_previous: maps.clone(),
-            maps_now: maps,
+            maps_previous: ring_motions.clone(),
+            maps_now: ring_motions,
             top: Bvh::new(),
             workspace: BvhWorkspace::default(),
             pad,
@@ -368,8 +356,8 @@ impl Collider {
         ColliderState {
             leaf_previous: self.leaf_previous.clone(),
             leaf_now: self.leaf_now.clone(),
-            rings_previous: self.rings_previous.clone(),
-            rings_now: self.rings_now.clone(),
+            maps_previous: self.maps_previous.clone(),
+            maps_now: self.maps_now.clone(),
         }
     }
 
@@ -377,18 +365,16 @@ impl Collider {
     /// them (its shape, made at build, is the same).
     pub(crate) fn restore_dynamic_state(&mut self, state: ColliderState) -> Result<(), String> {
         if state.leaf_now.len() != self.leaf_now.len()
-            || state.rings_now.len() != self.rings_now.len()
+            || state.maps_now.len() != self.maps_now.len()
             || state.leaf_previous.len() != state.leaf_now.len()
-            || state.rings_previous.len() != state.rings_now.len()
+            || state.maps_previous.len() != state.maps_now.len()
         {
             return Err("the saved collision geometry has another size".into());
         }
         self.leaf_previous = state.leaf_previous;
         self.leaf_now = state.leaf_now;
-        self.maps_previous = affines(&state.rings_previous);
-        self.maps_now = affines(&state.rings_now);
-        self.rings_previous = state.rings_previous;
-        self.rings_now = state.rings_now;
+        self.maps_previous = state.maps_previous;
+        self.maps_now = state.maps_now;
         self.refit();
         Ok(())
     }
@@ -396,20 +382,13 @@ impl Collider {
     /// Moves the geometry to its new pose (leaf frames, and the rings'
     /// rigid motions from rest that the bark follows) and refits the top
     /// tree; the old pose becomes the start of the next sweep.
-    pub fn update(&mut self, leaf_frames: &[Frame], ring_motions: &[Frame]) {
+    pub fn update(&mut self, leaf_frames: &[Frame], ring_motions: &[DAffine3]) {
         std::mem::swap(&mut self.leaf_previous, &mut self.leaf_now);
         self.leaf_now.clear();
         self.leaf_now.extend_from_slice(leaf_frames);
-        std::mem::swap(&mut self.rings_previous, &mut self.rings_now);
-        self.rings_now.clear();
-        self.rings_now.extend_from_slice(ring_motions);
         std::mem::swap(&mut self.maps_previous, &mut self.maps_now);
         self.maps_now.clear();
-        self.maps_now.extend(
-            ring_motions
-                .iter()
-                .map(|m| DAffine3::from_rotation_translation(m.rotation, m.origin)),
-        );
+        self.maps_now.extend_from_slice(ring_motions);
         self.refit();
     }
 

@@ -28,7 +28,7 @@ mod solve;
 pub mod springs;
 
 use crate::param::ParamError;
-use glam::{DMat3, DQuat, DVec3};
+use glam::{DAffine3, DMat3, DQuat, DVec3};
 use serde::{Deserialize, Serialize};
 
 pub use builder::{RawSprings, RodSpec};
@@ -138,15 +138,33 @@ impl Frame {
     /// along the normal of `(p1 - p0) x (p2 - p0)`, x toward `p0`.
     #[must_use]
     pub fn from_ring(p: [DVec3; 3]) -> Self {
+        let (origin, axes) = Self::ring_axes(p);
+        Self {
+            origin,
+            rotation: DQuat::from_mat3(&axes).normalize(),
+        }
+    }
+
+    /// The rigid motion from this frame to the frame of the ring `p`
+    /// ([`Self::from_ring`]) as a map of world points: [`Self::motion`],
+    /// found with matrices rather than quaternions.
+    #[must_use]
+    pub fn motion_to_ring(&self, p: [DVec3; 3]) -> DAffine3 {
+        let (origin, axes) = Self::ring_axes(p);
+        let rotation = axes * DMat3::from_quat(self.rotation).transpose();
+        DAffine3::from_mat3_translation(rotation, origin - rotation * self.origin)
+    }
+
+    /// [`Self::from_ring`]'s origin and axes (as the columns of a
+    /// rotation matrix).
+    #[must_use]
+    pub fn ring_axes(p: [DVec3; 3]) -> (DVec3, DMat3) {
         let origin = (p[0] + p[1] + p[2]) / 3.0;
         let z = (p[1] - p[0]).cross(p[2] - p[0]).normalize();
         let x0 = p[0] - origin;
         let x = (x0 - z * x0.dot(z)).normalize();
         let y = z.cross(x);
-        Self {
-            origin,
-            rotation: DQuat::from_mat3(&DMat3::from_cols(x, y, z)).normalize(),
-        }
+        (origin, DMat3::from_cols(x, y, z))
     }
 }
 
@@ -335,7 +353,7 @@ pub struct RodSystem {
     spring_rod: Vec<RodId>,
     // Scratch of the pipeline.
     scratch_forces: Vec<DVec3>,
-    scratch_frames: Vec<Frame>,
+    scratch_frames: Vec<DAffine3>,
     scratch_lengths: Vec<[f64; 2]>,
     scratch_positions: Vec<DVec3>,
     /// Positions and velocities at the start of an implicit substep, for
@@ -681,7 +699,7 @@ impl RodSystem {
         self.anchor_frames_into(&mut frames);
         for i in 0..self.positions.len() {
             if let Some(a) = self.anchors[i] {
-                let rest = frames[a.rod.0 as usize].transform_point(a.local);
+                let rest = frames[a.rod.0 as usize].transform_point3(a.local);
                 e.elastic +=
                     0.5 * self.back_stiffness[i] * (self.positions[i] - rest).length_squared();
             }
@@ -749,16 +767,15 @@ impl RodSystem {
     /// The rigid motion of each rod's root since the rest pose, which
     /// carries its back-spring anchors, into `out` (reused: this runs on
     /// every force evaluation with back springs on).
-    fn anchor_frames_into(&self, out: &mut Vec<Frame>) {
+    fn anchor_frames_into(&self, out: &mut Vec<DAffine3>) {
         out.clear();
         out.extend(self.rods.iter().map(|r| match r.root {
-            RodRoot::Clamped => Frame::IDENTITY,
+            RodRoot::Clamped => DAffine3::IDENTITY,
             RodRoot::Ring(ring) => {
                 let rest = self.ring_rest_frames[ring.0 as usize];
-                let now = Frame::from_ring(
+                rest.motion_to_ring(
                     self.ring_nodes[ring.0 as usize].map(|i| self.positions[i.0 as usize]),
-                );
-                Frame::motion(&rest, &now)
+                )
             }
         }));
     }

@@ -3,18 +3,20 @@
 
 use glam::{DAffine3, DVec3};
 
-use crate::rod::{Frame, RingId, RodError, RodId, RodSystem};
+use crate::rod::{RingId, RodError, RodId, RodSystem};
 
 /// The rigid motion of every ring since the rest pose: the map from rest
-/// world coordinates to current world coordinates, indexed by ring.
+/// world coordinates to current world coordinates, indexed by ring. The
+/// same map as [`Frame::motion`](crate::rod::Frame::motion) of the ring's rest and current frames,
+/// found with matrices rather than quaternions.
 #[must_use]
-pub fn ring_motions(system: &RodSystem) -> Vec<Frame> {
+pub fn ring_motions(system: &RodSystem) -> Vec<DAffine3> {
     (0..system.ring_count())
         .map(|i| {
             let ring = RingId(i as u32);
             let rest = system.ring_rest_frame(ring).expect("ring in range");
-            let now = system.ring_frame(ring).expect("ring in range");
-            Frame::motion(&rest, &now)
+            let nodes = system.ring_nodes(ring).expect("ring in range");
+            rest.motion_to_ring(nodes.map(|n| system.positions()[n.0 as usize]))
         })
         .collect()
 }
@@ -98,20 +100,11 @@ impl Skin {
     }
 
     /// Deformed positions for the given ring motions ([`ring_motions`]).
-    pub fn deform(&self, motions: &[Frame], out: &mut Vec<DVec3>) {
+    pub fn deform(&self, motions: &[DAffine3], out: &mut Vec<DVec3>) {
         out.clear();
-        if self.rest.is_empty() {
-            return;
-        }
-        // As matrices: a point then costs 9 products instead of a
-        // quaternion's 15.
-        let maps: Vec<DAffine3> = motions
-            .iter()
-            .map(|m| DAffine3::from_rotation_translation(m.rotation, m.origin))
-            .collect();
         out.extend(self.rest.iter().zip(&self.influence).map(|(&p, inf)| {
             inf.iter()
-                .map(|&(ring, w)| w * maps[ring.0 as usize].transform_point3(p))
+                .map(|&(ring, w)| w * motions[ring.0 as usize].transform_point3(p))
                 .sum::<DVec3>()
         }));
     }

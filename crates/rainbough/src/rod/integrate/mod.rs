@@ -644,7 +644,7 @@ impl RodSystem {
         for (i, fi) in f.iter_mut().enumerate() {
             if let Some(a) = self.anchors[i] {
                 let frame = frames[a.rod.0 as usize];
-                let rest = frame.transform_point(a.local);
+                let rest = frame.transform_point3(a.local);
                 *fi -= self.back_stiffness[i] * (self.positions[i] - rest)
                     + self.back_damping[i] * self.velocities[i];
             }
