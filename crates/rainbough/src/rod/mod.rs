@@ -355,6 +355,10 @@ pub struct RodSystem {
     scratch_forces: Vec<DVec3>,
     scratch_frames: Vec<DAffine3>,
     scratch_lengths: Vec<[f64; 2]>,
+    /// Whether `scratch_lengths` holds the springs' lengths at the
+    /// current positions (found by the last implicit substep's strain
+    /// check, for the next linearisation).
+    lengths_current: bool,
     scratch_positions: Vec<DVec3>,
     /// Positions and velocities at the start of an implicit substep, for
     /// taking it again in halves.
@@ -394,6 +398,7 @@ impl RodSystem {
             scratch_rollback: (Vec::new(), Vec::new()),
             scratch_frames: Vec::new(),
             scratch_lengths: Vec::new(),
+            lengths_current: false,
             cache: integrate::Cache::default(),
         })
     }
@@ -731,6 +736,7 @@ impl RodSystem {
         }
         self.time = state.time;
         self.positions = state.positions;
+        self.lengths_current = false;
         self.velocities = state.velocities;
         self.cache.bounds = state.bounds;
         self.cache.previous = state.previous;
@@ -761,6 +767,7 @@ impl RodSystem {
         }
         // The stability bound depends on the springs' directions.
         self.cache = integrate::Cache::default();
+        self.lengths_current = false;
         Ok(())
     }
 

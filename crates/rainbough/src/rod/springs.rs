@@ -99,6 +99,21 @@ impl SpringSet {
         }));
     }
 
+    /// [`Self::lengths`], and the largest strain `|l - l0| / l0` met (NaN
+    /// if a position is not finite), in one pass.
+    pub(crate) fn lengths_and_max_strain(&self, x: &[DVec3], out: &mut Vec<[f64; 2]>) -> f64 {
+        self.lengths(x, out);
+        let mut max_strain = 0.0f64;
+        for (&[l, _], &l0) in out.iter().zip(&self.rest_length) {
+            let strain = (l - l0).abs() / l0;
+            // NaN (a non-finite node) is kept, unlike with `f64::max`.
+            if strain > max_strain || (strain.is_nan() && !max_strain.is_nan()) {
+                max_strain = strain;
+            }
+        }
+        max_strain
+    }
+
     /// What spring `s` contributes at positions `x` and velocities `v`,
     /// given its length `l` and `1 / l` ([`Self::lengths`]): its force on
     /// `a` (and minus it on `b`), its strain and its stiffness block.

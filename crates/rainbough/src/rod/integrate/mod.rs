@@ -525,7 +525,16 @@ impl RodSystem {
             _ => self.implicit_step(h),
         };
         let after = match before {
-            Ok(_) => self.springs.max_strain(&self.positions),
+            Ok(_) => {
+                // The lengths found here are the next linearisation's.
+                let mut lengths = std::mem::take(&mut self.scratch_lengths);
+                let strain = self
+                    .springs
+                    .lengths_and_max_strain(&self.positions, &mut lengths);
+                self.scratch_lengths = lengths;
+                self.lengths_current = true;
+                strain
+            }
             Err(_) => f64::INFINITY,
         };
         let fits = after <= self.params.max_strain;
@@ -546,6 +555,7 @@ impl RodSystem {
         // backward Euler step at the new length).
         self.positions.clone_from(&start.0);
         self.velocities.clone_from(&start.1);
+        self.lengths_current = false;
         self.scratch_rollback = start;
         self.cache.previous = None;
         stats.refined += 1;
@@ -653,6 +663,7 @@ impl RodSystem {
     }
 
     fn explicit_substep(&mut self, h: f64, symplectic: bool) -> f64 {
+        self.lengths_current = false;
         let mut f = std::mem::take(&mut self.scratch_forces);
         let strain = self.total_forces(&mut f);
         for i in 0..self.positions.len() {
@@ -809,7 +820,10 @@ impl RodSystem {
         let (x, v) = (&self.positions, &self.velocities);
         let springs = &self.springs;
         let mut lengths = std::mem::take(&mut self.scratch_lengths);
-        springs.lengths(x, &mut lengths);
+        if !self.lengths_current || lengths.len() != springs.len() {
+            springs.lengths(x, &mut lengths);
+        }
+        self.lengths_current = false;
         let mut max_strain = 0.0f64;
         for (s, &l) in lengths.iter().enumerate() {
             let t = springs.terms(s, x, v, l);
