@@ -143,6 +143,10 @@ pub struct Collider {
     /// step.
     maps_previous: Vec<DAffine3>,
     maps_now: Vec<DAffine3>,
+    /// Per chunk: its box (low and high corners) under `maps_previous`
+    /// and under `maps_now`, so that each step moves each box once.
+    chunk_previous: Vec<(DVec3, DVec3)>,
+    chunk_now: Vec<(DVec3, DVec3)>,
     top: Bvh,
     workspace: BvhWorkspace,
     pad: f64,
@@ -268,10 +272,14 @@ impl Collider {
             ring_boxes,
             maps_previous: ring_motions.clone(),
             maps_now: ring_motions,
+            chunk_previous: Vec::new(),
+            chunk_now: Vec::new(),
             top: Bvh::new(),
             workspace: BvhWorkspace::default(),
             pad,
         };
+        collider.chunk_previous = collider.chunk_boxes(&collider.maps_previous);
+        collider.chunk_now = collider.chunk_previous.clone();
         let boxes = collider.top_boxes();
         collider.top = Bvh::from_leaves(BvhBuildStrategy::Binned, &boxes);
         collider
@@ -302,27 +310,36 @@ impl Collider {
         for (i, &t) in self.leaf_template.iter().enumerate() {
             boxes.push(self.leaf_box(i, t));
         }
-        // Bark triangles in chunks of consecutive ones (neighbours on the
-        // tube): each vertex lies between the points its rings' rigid
-        // motions carry it to, so within the union of the chunk's rest
-        // boxes per ring, each moved by its ring, at both ends of the step.
-        for c in 0..self.chunk_start.len() - 1 {
-            let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
-            for &(ring, centre, half) in
-                &self.ring_boxes[self.ring_box_start[c]..self.ring_box_start[c + 1]]
-            {
-                for maps in [&self.maps_previous, &self.maps_now] {
+        // Bark chunks: their boxes at both ends of the step.
+        for (a, b) in self.chunk_previous.iter().zip(&self.chunk_now) {
+            boxes.push(Aabb::new(
+                a.0.min(b.0) - DVec3::splat(self.pad),
+                a.1.max(b.1) + DVec3::splat(self.pad),
+            ));
+        }
+        boxes
+    }
+
+    /// The box of each chunk of bark triangles (in chunks of consecutive
+    /// ones, neighbours on the tube) under the ring motions `maps`: each
+    /// vertex lies between the points its rings' rigid motions carry it
+    /// to, so within the union of the chunk's rest boxes per ring, each
+    /// moved by its ring.
+    fn chunk_boxes(&self, maps: &[DAffine3]) -> Vec<(DVec3, DVec3)> {
+        (0..self.chunk_start.len() - 1)
+            .map(|c| {
+                let (mut lo, mut hi) =
+                    (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+                for &(ring, centre, half) in
+                    &self.ring_boxes[self.ring_box_start[c]..self.ring_box_start[c + 1]]
+                {
                     let (c, h) = moved_box(&maps[ring.0 as usize], centre, half);
                     lo = lo.min(c - h);
                     hi = hi.max(c + h);
                 }
-            }
-            boxes.push(Aabb::new(
-                lo - DVec3::splat(self.pad),
-                hi + DVec3::splat(self.pad),
-            ));
-        }
-        boxes
+                (lo, hi)
+            })
+            .collect()
     }
 
     fn leaf_box(&self, i: usize, template: usize) -> Aabb {
@@ -375,6 +392,8 @@ impl Collider {
         self.leaf_now = state.leaf_now;
         self.maps_previous = state.maps_previous;
         self.maps_now = state.maps_now;
+        self.chunk_previous = self.chunk_boxes(&self.maps_previous);
+        self.chunk_now = self.chunk_boxes(&self.maps_now);
         self.refit();
         Ok(())
     }
@@ -389,6 +408,8 @@ impl Collider {
         std::mem::swap(&mut self.maps_previous, &mut self.maps_now);
         self.maps_now.clear();
         self.maps_now.extend_from_slice(ring_motions);
+        std::mem::swap(&mut self.chunk_previous, &mut self.chunk_now);
+        self.chunk_now = self.chunk_boxes(&self.maps_now);
         self.refit();
     }
 
