@@ -463,3 +463,34 @@ fn rain_input_errors_name_the_field() {
         world.warnings
     );
 }
+
+#[test]
+fn a_tree_split_among_threads_steps_bit_for_bit_as_on_one() {
+    // A tree large enough that its rods' factorisation is split into
+    // subtrees factored in parallel: the positions after a few frames of
+    // rain are the same bits with 1 and 2 threads.
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let mut scene = rainbough::bench::speed::tree_scene(300).unwrap();
+            rainbough::bench::speed::configure(&mut scene, 32, 2000.0);
+            let mut world = World::build(&scene, "tree").unwrap();
+            for _ in 0..6 {
+                world.step_frame().unwrap();
+            }
+            assert!(world.rods.node_count() > 3000, "too small to be split");
+            world
+                .rods
+                .positions()
+                .iter()
+                .chain(world.rods.velocities())
+                .flat_map(|p| p.to_array())
+                .map(f64::to_bits)
+                .collect::<Vec<u64>>()
+        })
+    };
+    assert!(run(1) == run(2), "the rods differ between 1 and 2 threads");
+}

@@ -40,9 +40,46 @@ pub struct BlockLdl {
     /// elimination tree's), fixed by the pattern and so found once.
     rp: Vec<usize>,
     rows: Vec<usize>,
+    /// Independent subtrees of the elimination tree, as ranges of block
+    /// columns `[start, end)` in order, factored and solved in parallel;
+    /// then the `separator`, their ancestors, in order. Fixed by the
+    /// pattern, so the arithmetic, and so the result, does not depend on
+    /// the number of threads.
+    parts: Vec<(usize, usize)>,
+    separator: Vec<usize>,
     // scratch
     lnz: Vec<usize>,
     y: Vec<Block4>,
+}
+
+/// Systems smaller than this many blocks are not split: the threads'
+/// start would cost more than they save.
+const PARALLEL_MIN_BLOCKS: usize = 2048;
+
+/// The columns `[start, end)` of a factor and their scratch, borrowed
+/// apart from the other parts'.
+struct Part<'a> {
+    start: usize,
+    end: usize,
+    /// Index of the part's first entry of `L`.
+    lstart: usize,
+    lnz: &'a mut [usize],
+    li: &'a mut [usize],
+    lx: &'a mut [Block4],
+    d_inv_t: &'a mut [Block4],
+    y: &'a mut [Block4],
+}
+
+/// What the rows of every part read and nobody writes.
+#[derive(Clone, Copy)]
+struct Shared<'a> {
+    lp: &'a [usize],
+    rp: &'a [usize],
+    rows: &'a [usize],
+    bp: &'a [usize],
+    bi: &'a [usize],
+    bx: &'a [DMat3],
+    tol: f64,
 }
 
 /// The factorisation met a pivot that is not positive.
@@ -59,6 +96,10 @@ const NONE: usize = usize::MAX;
 /// Whether this CPU has the AVX2 and FMA instructions, checked once.
 #[cfg(target_arch = "x86_64")]
 fn wide_vectors() -> bool {
+    #[cfg(test)]
+    if tests::PORTABLE_ONLY.load(std::sync::atomic::Ordering::Relaxed) {
+        return false;
+    }
     static WIDE: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
     *WIDE.get_or_init(|| is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma"))
 }
@@ -137,9 +178,12 @@ impl BlockLdl {
             rows.extend_from_slice(&stack[top..n]);
             rp[k + 1] = rows.len();
         }
+        let (parts, separator) = split_subtrees(&parent);
         Self {
             n,
             lp,
+            parts,
+            separator,
             li: vec![0; nnz],
             lx: vec![Block4::ZERO; nnz],
             d_inv_t: vec![Block4::ZERO; n],
@@ -150,46 +194,16 @@ impl BlockLdl {
         }
     }
 
-    /// Factors the values `bx` (same pattern as the symbolic analysis).
+    /// Factors the values `bx` (same pattern as the symbolic analysis):
+    /// the independent parts in parallel, then their separator.
     pub fn factor(
         &mut self,
         bp: &[usize],
         bi: &[usize],
         bx: &[DMat3],
     ) -> Result<(), NotPositiveDefinite> {
-        #[cfg(target_arch = "x86_64")]
-        if wide_vectors() {
-            // SAFETY: the CPU has AVX2 and FMA (checked at run time).
-            return unsafe { self.factor_avx2(bp, bi, bx) };
-        }
-        self.factor_portable(bp, bi, bx)
-    }
-
-    /// [`Self::factor`] compiled for AVX2. The arithmetic is the same
-    /// IEEE operations in the same order (nothing is contracted into fused
-    /// multiply-adds), so the factors are bit-identical to the portable
-    /// build's; only the vector width differs.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2,fma")]
-    unsafe fn factor_avx2(
-        &mut self,
-        bp: &[usize],
-        bi: &[usize],
-        bx: &[DMat3],
-    ) -> Result<(), NotPositiveDefinite> {
-        self.factor_portable(bp, bi, bx)
-    }
-
-    #[inline(always)]
-    fn factor_portable(
-        &mut self,
-        bp: &[usize],
-        bi: &[usize],
-        bx: &[DMat3],
-    ) -> Result<(), NotPositiveDefinite> {
-        let n = self.n;
         let mut max_diag = 0.0f64;
-        for k in 0..n {
+        for k in 0..self.n {
             // Block column k, last block is the diagonal.
             if let Some(m) = bx[bp[k]..bp[k + 1]].last() {
                 max_diag = max_diag
@@ -198,74 +212,331 @@ impl BlockLdl {
                     .max(m.z_axis.z.abs());
             }
         }
-        let tol = PIVOT_TOLERANCE * max_diag;
-        for k in 0..n {
-            // Y = the block column of A above the diagonal, solved against
-            // L in elimination-tree order (its pattern: the reach of the
-            // column's rows).
-            self.lnz[k] = 0;
-            let mut d = Block4::ZERO;
-            for p in bp[k]..bp[k + 1] {
-                let i = bi[p];
-                if i < k {
-                    self.y[i] = Block4::from_mat(&bx[p]);
-                } else if i == k {
-                    d = Block4::from_mat(&bx[p]);
-                }
+        let BlockLdl {
+            n,
+            lp,
+            li,
+            lx,
+            d_inv_t,
+            rp,
+            rows,
+            parts,
+            separator,
+            lnz,
+            y,
+        } = self;
+        let shared = Shared {
+            lp,
+            rp,
+            rows,
+            bp,
+            bi,
+            bx,
+            tol: PIVOT_TOLERANCE * max_diag,
+        };
+        if parts.len() > 1 {
+            use rayon::prelude::*;
+            let views = split_parts(
+                parts,
+                lp,
+                &mut lnz[..],
+                &mut li[..],
+                &mut lx[..],
+                &mut d_inv_t[..],
+                &mut y[..],
+            );
+            // The first failure in column order, as a sequential pass.
+            let results: Vec<Result<(), NotPositiveDefinite>> = views
+                .into_par_iter()
+                .map(|mut part| {
+                    (part.start..part.end)
+                        .try_for_each(|k| factor_row_dispatch(&shared, &mut part, k))
+                })
+                .collect();
+            results.into_iter().collect::<Result<(), _>>()?;
+        }
+        let mut all = Part {
+            start: 0,
+            end: *n,
+            lstart: 0,
+            lnz,
+            li,
+            lx,
+            d_inv_t,
+            y,
+        };
+        if parts.len() <= 1 {
+            // One part (a small system): no threads.
+            for &(start, end) in parts.iter() {
+                (start..end).try_for_each(|k| factor_row_dispatch(&shared, &mut all, k))?;
             }
-            for &i in &self.rows[self.rp[k]..self.rp[k + 1]] {
-                let yi = self.y[i];
-                self.y[i] = Block4::ZERO;
-                let start = self.lp[i];
-                let end = start + self.lnz[i];
-                for p in start..end {
-                    let r = self.li[p];
-                    self.y[r].sub_product(&self.lx[p], &yi);
-                }
-                // L_ki = Y_i^T D_i^-1, and D_k -= L_ki Y_i.
-                let l_ki = self.d_inv_t[i].product(&yi).transpose();
-                d.sub_product(&l_ki, &yi);
-                self.li[end] = k;
-                self.lx[end] = l_ki;
-                self.lnz[i] += 1;
-            }
-            // D_k is symmetric up to rounding: use its mean with its
-            // transpose.
-            let d = d.to_mat();
-            let d = (d + d.transpose()) * 0.5;
-            for (c, pivot) in pivots(&d).into_iter().enumerate() {
-                if pivot.is_nan() || pivot <= tol {
-                    return Err(NotPositiveDefinite {
-                        column: 3 * k + c,
-                        pivot,
-                    });
-                }
-            }
-            self.d_inv_t[k] = Block4::from_mat(&d.inverse().transpose());
+        }
+        for &k in separator.iter() {
+            factor_row_dispatch(&shared, &mut all, k)?;
         }
         Ok(())
     }
 
-    /// Solves `L D L^T x = b` in place.
+    /// Solves `L D L^T x = b` in place: the forward pass of the parts in
+    /// parallel, each keeping what it owes its separator's rows, which are
+    /// paid in part order; the backward pass of the separator first.
     pub fn solve(&self, b: &mut [DVec3]) {
+        use rayon::prelude::*;
         let n = self.n;
-        for j in 0..n {
+        let (lp, li, lx) = (&self.lp, &self.li, &self.lx);
+        if self.parts.len() <= 1 && self.separator.is_empty() {
+            // One part (a small system): no threads.
+            for j in 0..n {
+                let bj = b[j];
+                for p in lp[j]..lp[j + 1] {
+                    b[li[p]] -= lx[p].mul_vec(bj);
+                }
+            }
+            for j in 0..n {
+                b[j] = self.d_inv_t[j].transpose_mul_vec(b[j]);
+            }
+            for j in (0..n).rev() {
+                let mut bj = b[j];
+                for p in lp[j]..lp[j + 1] {
+                    bj -= lx[p].transpose_mul_vec(b[li[p]]);
+                }
+                b[j] = bj;
+            }
+            return;
+        }
+        let owed: Vec<Vec<(usize, DVec3)>> = split_rows(&self.parts, b)
+            .into_par_iter()
+            .map(|(start, end, bs)| {
+                let mut owed = Vec::new();
+                for j in start..end {
+                    let bj = bs[j - start];
+                    for p in lp[j]..lp[j + 1] {
+                        let r = li[p];
+                        if r < end {
+                            bs[r - start] -= lx[p].mul_vec(bj);
+                        } else {
+                            owed.push((r, lx[p].mul_vec(bj)));
+                        }
+                    }
+                }
+                owed
+            })
+            .collect();
+        for (r, v) in owed.into_iter().flatten() {
+            b[r] -= v;
+        }
+        for &j in &self.separator {
             let bj = b[j];
-            for p in self.lp[j]..self.lp[j + 1] {
-                b[self.li[p]] -= self.lx[p].mul_vec(bj);
+            for p in lp[j]..lp[j + 1] {
+                b[li[p]] -= lx[p].mul_vec(bj);
             }
         }
         for j in 0..n {
             b[j] = self.d_inv_t[j].transpose_mul_vec(b[j]);
         }
-        for j in (0..n).rev() {
+        for &j in self.separator.iter().rev() {
             let mut bj = b[j];
-            for p in self.lp[j]..self.lp[j + 1] {
-                bj -= self.lx[p].transpose_mul_vec(b[self.li[p]]);
+            for p in lp[j]..lp[j + 1] {
+                bj -= lx[p].transpose_mul_vec(b[li[p]]);
             }
             b[j] = bj;
         }
+        let done: Vec<DVec3> = b.to_vec();
+        split_rows(&self.parts, b)
+            .into_par_iter()
+            .for_each(|(start, end, bs)| {
+                for j in (start..end).rev() {
+                    let mut bj = bs[j - start];
+                    for p in lp[j]..lp[j + 1] {
+                        let r = li[p];
+                        let br = if r < end { bs[r - start] } else { done[r] };
+                        bj -= lx[p].transpose_mul_vec(br);
+                    }
+                    bs[j - start] = bj;
+                }
+            });
     }
+}
+
+/// Splits the elimination tree `parent` into independent subtrees that
+/// are contiguous ranges of columns (children are numbered before their
+/// parents, so a subtree of `size` nodes rooted at `r` is contiguous when
+/// it is `[r + 1 - size, r]`), with their ancestors as the separator.
+/// Subtrees are kept whole up to an eighth of the system; neighbouring
+/// ones are merged into parts of at least a sixteenth.
+fn split_subtrees(parent: &[usize]) -> (Vec<(usize, usize)>, Vec<usize>) {
+    let n = parent.len();
+    if n < PARALLEL_MIN_BLOCKS {
+        return (vec![(0, n)], Vec::new());
+    }
+    let mut size = vec![1usize; n];
+    let mut first = (0..n).collect::<Vec<_>>();
+    for k in 0..n {
+        if parent[k] != NONE {
+            let p = parent[k];
+            size[p] += size[k];
+            first[p] = first[p].min(first[k]);
+        }
+    }
+    let big = n / 8;
+    let in_top = |k: usize| size[k] > big;
+    let mut subtrees = Vec::new();
+    for k in 0..n {
+        let root_of_part = !in_top(k) && (parent[k] == NONE || in_top(parent[k]));
+        if root_of_part && first[k] + size[k] == k + 1 {
+            subtrees.push((first[k], k + 1));
+        }
+    }
+    subtrees.sort_unstable();
+    // Merge neighbours into parts of a useful size.
+    let mut parts: Vec<(usize, usize)> = Vec::new();
+    for (s, e) in subtrees {
+        match parts.last_mut() {
+            Some(last) if last.1 == s && last.1 - last.0 < n / 16 => last.1 = e,
+            _ => parts.push((s, e)),
+        }
+    }
+    let mut in_part = vec![false; n];
+    for &(s, e) in &parts {
+        in_part[s..e].iter_mut().for_each(|x| *x = true);
+    }
+    let separator = (0..n).filter(|&k| !in_part[k]).collect();
+    (parts, separator)
+}
+
+/// Each part's columns of the factor and its scratch, borrowed apart.
+fn split_parts<'a>(
+    parts: &[(usize, usize)],
+    lp: &[usize],
+    mut lnz: &'a mut [usize],
+    mut li: &'a mut [usize],
+    mut lx: &'a mut [Block4],
+    mut d_inv_t: &'a mut [Block4],
+    mut y: &'a mut [Block4],
+) -> Vec<Part<'a>> {
+    let (mut at, mut lat) = (0usize, 0usize);
+    let mut out = Vec::with_capacity(parts.len());
+    for &(s, e) in parts {
+        let (skip, take) = (s - at, e - s);
+        let (lskip, ltake) = (lp[s] - lat, lp[e] - lp[s]);
+        let cut = |v: &mut &'a mut [usize], skip: usize, take: usize| {
+            let rest = std::mem::take(v);
+            let (mine, rest) = rest[skip..].split_at_mut(take);
+            *v = rest;
+            mine
+        };
+        let cut4 = |v: &mut &'a mut [Block4], skip: usize, take: usize| {
+            let rest = std::mem::take(v);
+            let (mine, rest) = rest[skip..].split_at_mut(take);
+            *v = rest;
+            mine
+        };
+        out.push(Part {
+            start: s,
+            end: e,
+            lstart: lp[s],
+            lnz: cut(&mut lnz, skip, take),
+            li: cut(&mut li, lskip, ltake),
+            lx: cut4(&mut lx, lskip, ltake),
+            d_inv_t: cut4(&mut d_inv_t, skip, take),
+            y: cut4(&mut y, skip, take),
+        });
+        at = e;
+        lat = lp[e];
+    }
+    out
+}
+
+/// Each part's rows of `b`, borrowed apart: `(start, end, rows)`.
+fn split_rows<'a>(
+    parts: &[(usize, usize)],
+    b: &'a mut [DVec3],
+) -> Vec<(usize, usize, &'a mut [DVec3])> {
+    let mut rest = b;
+    let mut at = 0;
+    let mut out = Vec::with_capacity(parts.len());
+    for &(s, e) in parts {
+        let (mine, tail) = std::mem::take(&mut rest)[s - at..].split_at_mut(e - s);
+        rest = tail;
+        at = e;
+        out.push((s, e, mine));
+    }
+    out
+}
+
+/// [`factor_row`], compiled for AVX2 where the CPU has it: the same IEEE
+/// operations in the same order (nothing is contracted into fused
+/// multiply-adds), so bit-identical factors; only the vector width
+/// differs.
+#[inline(always)]
+fn factor_row_dispatch(
+    shared: &Shared,
+    part: &mut Part,
+    k: usize,
+) -> Result<(), NotPositiveDefinite> {
+    #[cfg(target_arch = "x86_64")]
+    if wide_vectors() {
+        // SAFETY: the CPU has AVX2 and FMA (checked at run time).
+        return unsafe { factor_row_avx2(shared, part, k) };
+    }
+    factor_row(shared, part, k)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn factor_row_avx2(
+    shared: &Shared,
+    part: &mut Part,
+    k: usize,
+) -> Result<(), NotPositiveDefinite> {
+    factor_row(shared, part, k)
+}
+
+/// Row `k` of `L` and `D_k` (up-looking: `Y`, the block column of `A`
+/// above the diagonal, solved against `L` in elimination-tree order),
+/// reading and writing only the part's columns.
+#[inline(always)]
+fn factor_row(sh: &Shared, part: &mut Part, k: usize) -> Result<(), NotPositiveDefinite> {
+    let (o, lo) = (part.start, part.lstart);
+    part.lnz[k - o] = 0;
+    let mut d = Block4::ZERO;
+    for p in sh.bp[k]..sh.bp[k + 1] {
+        let i = sh.bi[p];
+        if i < k {
+            part.y[i - o] = Block4::from_mat(&sh.bx[p]);
+        } else if i == k {
+            d = Block4::from_mat(&sh.bx[p]);
+        }
+    }
+    for &i in &sh.rows[sh.rp[k]..sh.rp[k + 1]] {
+        let yi = part.y[i - o];
+        part.y[i - o] = Block4::ZERO;
+        let start = sh.lp[i] - lo;
+        let end = start + part.lnz[i - o];
+        for p in start..end {
+            let r = part.li[p];
+            part.y[r - o].sub_product(&part.lx[p], &yi);
+        }
+        // L_ki = Y_i^T D_i^-1, and D_k -= L_ki Y_i.
+        let l_ki = part.d_inv_t[i - o].product(&yi).transpose();
+        d.sub_product(&l_ki, &yi);
+        part.li[end] = k;
+        part.lx[end] = l_ki;
+        part.lnz[i - o] += 1;
+    }
+    // D_k is symmetric up to rounding: use its mean with its transpose.
+    let d = d.to_mat();
+    let d = (d + d.transpose()) * 0.5;
+    for (c, pivot) in pivots(&d).into_iter().enumerate() {
+        if pivot.is_nan() || pivot <= sh.tol {
+            return Err(NotPositiveDefinite {
+                column: 3 * k + c,
+                pivot,
+            });
+        }
+    }
+    part.d_inv_t[k - o] = Block4::from_mat(&d.inverse().transpose());
+    Ok(())
 }
 
 /// A 3 x 3 block as three columns of four lanes, the fourth zero, so that
@@ -411,36 +682,116 @@ mod tests {
         }
     }
 
-    #[test]
-    fn the_avx2_build_factors_to_the_same_bits() {
-        // A banded SPD matrix with irrational-looking entries, so that any
-        // change in rounding would show.
-        let n = 20;
-        let m = 3 * n;
-        let mut a = vec![vec![0.0; m]; m];
-        for i in 0..m {
-            a[i][i] = 7.0 + (i as f64 * 0.37).sin();
-            for off in [1usize, 3, 5, 8] {
-                if i + off < m {
-                    let v = 0.4 * ((i * off) as f64 * 0.91).cos();
-                    a[i][i + off] = v;
-                    a[i + off][i] = v;
+    /// Makes [`wide_vectors`] answer no (results are bit-identical either
+    /// way, so other tests running meanwhile are only slower).
+    pub(super) static PORTABLE_ONLY: std::sync::atomic::AtomicBool =
+        std::sync::atomic::AtomicBool::new(false);
+
+    /// A branched system of `rods` chains of `len` blocks each (a
+    /// pentadiagonal band in 3 x 3 blocks) hanging from a trunk of `len`
+    /// blocks, numbered children first, with entries that would show any
+    /// change in rounding.
+    fn branched(rods: usize, len: usize) -> (usize, Vec<usize>, Vec<usize>, Vec<DMat3>) {
+        let n = (rods + 1) * len;
+        let mut cols: Vec<Vec<(usize, DMat3)>> = vec![Vec::new(); n];
+        let block = |i: usize, j: usize, diag: bool| {
+            let t = (i * 7 + j * 13) as f64;
+            let m =
+                DMat3::from_cols_array(&std::array::from_fn(|c| 0.05 * (t + c as f64 * 0.7).sin()));
+            let m = m + m.transpose();
+            if diag {
+                m + DMat3::from_diagonal(DVec3::splat(4.0))
+            } else {
+                m * 0.3
+            }
+        };
+        let trunk = rods * len;
+        for r in 0..=rods {
+            for q in 0..len {
+                let k = r * len + q;
+                for off in [1, 2] {
+                    if q >= off {
+                        cols[k].push((k - off, block(k - off, k, false)));
+                    }
                 }
+                cols[k].push((k, block(k, k, true)));
+            }
+            // A branch's last block couples to a trunk block.
+            if r < rods {
+                let (last, t) = (r * len + len - 1, trunk + r % len);
+                cols[t].push((last, block(last, t, false)));
             }
         }
-        let (bp, bi, bx) = csc_upper(&a);
-        let mut portable = BlockLdl::symbolic(n, &bp, &bi);
-        portable.factor_portable(&bp, &bi, &bx).unwrap();
-        let mut dispatched = BlockLdl::symbolic(n, &bp, &bi);
-        dispatched.factor(&bp, &bi, &bx).unwrap();
-        let bits = |l: &BlockLdl| -> Vec<u64> {
+        let (mut bp, mut bi, mut bx) = (vec![0], vec![], vec![]);
+        for c in &mut cols {
+            c.sort_by_key(|e| e.0);
+            for &(i, m) in c.iter() {
+                bi.push(i);
+                bx.push(m);
+            }
+            bp.push(bi.len());
+        }
+        (n, bp, bi, bx)
+    }
+
+    #[test]
+    fn the_avx2_build_and_any_thread_count_factor_and_solve_to_the_same_bits() {
+        // Large enough to be split into parts factored in parallel.
+        let (n, bp, bi, bx) = branched(40, 100);
+        assert!(n >= PARALLEL_MIN_BLOCKS);
+        let b0: Vec<DVec3> = (0..n)
+            .map(|i| DVec3::new((i as f64).sin(), 1.0, (i as f64 * 0.3).cos()))
+            .collect();
+        let run = |threads: usize, portable: bool| {
+            PORTABLE_ONLY.store(portable, std::sync::atomic::Ordering::Relaxed);
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let out = pool.install(|| {
+                let mut ldl = BlockLdl::symbolic(n, &bp, &bi);
+                ldl.factor(&bp, &bi, &bx).unwrap();
+                let mut b = b0.clone();
+                ldl.solve(&mut b);
+                (ldl, b)
+            });
+            PORTABLE_ONLY.store(false, std::sync::atomic::Ordering::Relaxed);
+            out
+        };
+        let bits = |(l, b): &(BlockLdl, Vec<DVec3>)| -> Vec<u64> {
             l.lx.iter()
                 .chain(&l.d_inv_t)
                 .flat_map(|b| b.0.into_iter().flatten())
+                .chain(b.iter().flat_map(|v| v.to_array()))
                 .map(f64::to_bits)
                 .collect()
         };
-        assert_eq!(bits(&portable), bits(&dispatched));
+        let reference = run(1, true);
+        assert!(reference.0.parts.len() > 1, "the system was not split");
+        for (threads, portable) in [(1, false), (2, false), (3, true)] {
+            assert!(
+                bits(&run(threads, portable)) == bits(&reference),
+                "{threads} threads, portable {portable}"
+            );
+        }
+        // And the solution solves the system: A x = b to rounding.
+        let x = &reference.1;
+        let mut ax = vec![DVec3::ZERO; n];
+        for j in 0..n {
+            for p in bp[j]..bp[j + 1] {
+                let i = bi[p];
+                ax[i] += bx[p] * x[j];
+                if i != j {
+                    ax[j] += bx[p].transpose() * x[i];
+                }
+            }
+        }
+        let worst = ax
+            .iter()
+            .zip(&b0)
+            .map(|(a, b)| (*a - *b).abs().max_element())
+            .fold(0.0, f64::max);
+        assert!(worst < 1e-12, "residual {worst:e}");
     }
 
     #[test]

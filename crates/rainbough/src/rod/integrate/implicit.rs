@@ -1,0 +1,307 @@
+//! The sparse system of the implicit steps: its pattern and elimination
+//! order, built once, and its assembly at a state.
+
+use glam::{DMat3, DVec3};
+
+use crate::rod::solve::BlockLdl;
+use crate::rod::springs::SpringTerms;
+use crate::rod::{RodError, RodRoot, RodSystem};
+
+/// The sparse system of the implicit steps.
+#[derive(Clone, Debug)]
+pub(super) struct Implicit {
+    /// Block (node) index of each node in elimination order; `NONE` if fixed.
+    node_block: Vec<usize>,
+    /// Node of each block.
+    pub(super) block_node: Vec<usize>,
+    /// The upper block triangle of the matrix, block CSC.
+    bp: Vec<usize>,
+    bi: Vec<usize>,
+    bx: Vec<DMat3>,
+    /// Per block: index in `bx` of its diagonal block.
+    diag_slot: Vec<usize>,
+    /// Per spring: index in `bx` of its off-diagonal block (if both ends
+    /// free).
+    off_slot: Vec<Option<usize>>,
+    ldl: BlockLdl,
+    pub(super) rhs: Vec<DVec3>,
+}
+
+const NONE: usize = usize::MAX;
+
+impl Implicit {
+    pub(super) fn new(sys: &RodSystem) -> Self {
+        // Elimination order: rods children-first, each from tip to root.
+        let nrods = sys.rods.len();
+        let mut children = vec![Vec::new(); nrods];
+        let mut roots = Vec::new();
+        for (i, rod) in sys.rods.iter().enumerate() {
+            match rod.root {
+                RodRoot::Clamped => roots.push(i),
+                RodRoot::Ring(ring) => children[sys.ring_rod[ring.0 as usize].0 as usize].push(i),
+            }
+        }
+        let mut post = Vec::with_capacity(nrods);
+        for root in roots {
+            // Iterative post-order.
+            let mut stack = vec![(root, false)];
+            while let Some((r, expanded)) = stack.pop() {
+                if expanded {
+                    post.push(r);
+                } else {
+                    stack.push((r, true));
+                    for &ch in children[r].iter().rev() {
+                        stack.push((ch, false));
+                    }
+                }
+            }
+        }
+        let nnodes = sys.positions.len();
+        let mut node_block = vec![NONE; nnodes];
+        let mut block_node = Vec::new();
+        // Nodes in no ring (rigid attachments such as leaves) just before
+        // the ring they hang from: each couples to one ring only, so
+        // eliminating them first adds no fill, and with them there every
+        // subtree of the system is a contiguous range of blocks, which
+        // the factorisation splits among threads.
+        let mut ring_of = vec![NONE; nnodes];
+        for (r, ring) in sys.ring_nodes.iter().enumerate() {
+            for n in ring {
+                ring_of[n.0 as usize] = r;
+            }
+        }
+        let mut hanging: Vec<Vec<usize>> = vec![Vec::new(); sys.ring_nodes.len()];
+        let mut placed = vec![false; nnodes];
+        for s in 0..sys.springs.len() {
+            let (a, b) = (sys.springs.a[s] as usize, sys.springs.b[s] as usize);
+            for (free, other) in [(a, b), (b, a)] {
+                if ring_of[free] == NONE && !placed[free] && ring_of[other] != NONE {
+                    placed[free] = true;
+                    hanging[ring_of[other]].push(free);
+                }
+            }
+        }
+        let push = |i: usize, node_block: &mut Vec<usize>, block_node: &mut Vec<usize>| {
+            if sys.inv_masses[i] != 0.0 && node_block[i] == NONE {
+                node_block[i] = block_node.len();
+                block_node.push(i);
+            }
+        };
+        for i in 0..nnodes {
+            if ring_of[i] == NONE && !placed[i] {
+                push(i, &mut node_block, &mut block_node);
+            }
+        }
+        for r in post {
+            let rod = &sys.rods[r];
+            let own = match rod.root {
+                RodRoot::Clamped => &rod.rings[..],
+                RodRoot::Ring(_) => &rod.rings[1..],
+            };
+            for ring in own.iter().rev() {
+                for &i in &hanging[ring.0 as usize] {
+                    push(i, &mut node_block, &mut block_node);
+                }
+                for node in sys.ring_nodes[ring.0 as usize] {
+                    push(node.0 as usize, &mut node_block, &mut block_node);
+                }
+            }
+        }
+        // Nodes hanging from a ring no rod owns (a clamped root's).
+        for nodes in &hanging {
+            for &i in nodes {
+                push(i, &mut node_block, &mut block_node);
+            }
+        }
+        let nb = block_node.len();
+        // Block pattern: per block column, the block rows <= it.
+        let mut cols: Vec<Vec<usize>> = (0..nb).map(|j| vec![j]).collect();
+        for s in 0..sys.springs.len() {
+            let (a, b) = (
+                node_block[sys.springs.a[s] as usize],
+                node_block[sys.springs.b[s] as usize],
+            );
+            if a != NONE && b != NONE {
+                let (i, j) = (a.min(b), a.max(b));
+                cols[j].push(i);
+            }
+        }
+        for c in &mut cols {
+            c.sort_unstable();
+            c.dedup();
+        }
+        // Block CSC of the upper triangle.
+        let mut bp = vec![0usize];
+        let mut bi = Vec::new();
+        for rows in &cols {
+            bi.extend_from_slice(rows);
+            bp.push(bi.len());
+        }
+        let find = |i: usize, j: usize| -> usize {
+            bp[j] + cols[j].binary_search(&i).expect("block in pattern")
+        };
+        let diag_slot = (0..nb).map(|j| find(j, j)).collect();
+        let off_slot = (0..sys.springs.len())
+            .map(|s| {
+                let (a, b) = (
+                    node_block[sys.springs.a[s] as usize],
+                    node_block[sys.springs.b[s] as usize],
+                );
+                (a != NONE && b != NONE).then(|| find(a.min(b), a.max(b)))
+            })
+            .collect();
+        let ldl = BlockLdl::symbolic(nb, &bp, &bi);
+        let nnz = bi.len();
+        Self {
+            node_block,
+            block_node,
+            bp,
+            bi,
+            bx: vec![DMat3::ZERO; nnz],
+            diag_slot,
+            off_slot,
+            ldl,
+            rhs: vec![DVec3::ZERO; nb],
+        }
+    }
+}
+
+impl RodSystem {
+    /// The linear static displacement `u` of the free nodes under `loads`
+    /// (N per node), `K u = loads`, with `K` the springs' stiffness at the
+    /// current state (back springs left out); `None` if `K` is singular,
+    /// that is if the structure is not held rigidly by its clamped roots.
+    pub(crate) fn static_displacement(&mut self, loads: &[DVec3]) -> Option<Vec<DVec3>> {
+        let mut sys = self.take_implicit();
+        sys.bx.iter_mut().for_each(|a| *a = DMat3::ZERO);
+        for s in 0..self.springs.len() {
+            let (a, b) = (self.springs.a[s] as usize, self.springs.b[s] as usize);
+            let (ba, bb) = (sys.node_block[a], sys.node_block[b]);
+            let k_e = self.springs.stiffness_block(s, &self.positions);
+            if ba != NONE {
+                sys.bx[sys.diag_slot[ba]] += k_e;
+            }
+            if bb != NONE {
+                sys.bx[sys.diag_slot[bb]] += k_e;
+            }
+            if let Some(slot) = sys.off_slot[s] {
+                sys.bx[slot] -= k_e;
+            }
+        }
+        for (blk, &i) in sys.block_node.iter().enumerate() {
+            sys.rhs[blk] = loads[i];
+        }
+        let solved = sys.ldl.factor(&sys.bp, &sys.bi, &sys.bx).is_ok();
+        let mut u = vec![DVec3::ZERO; self.positions.len()];
+        if solved {
+            let mut rhs = std::mem::take(&mut sys.rhs);
+            sys.ldl.solve(&mut rhs);
+            for (blk, &i) in sys.block_node.iter().enumerate() {
+                u[i] = rhs[blk];
+            }
+            sys.rhs = rhs;
+        }
+        self.cache.implicit = Some(sys);
+        (solved && u.iter().all(|v| v.is_finite())).then_some(u)
+    }
+
+    /// The implicit system, built on first use.
+    pub(super) fn take_implicit(&mut self) -> Implicit {
+        match self.cache.implicit.take() {
+            Some(sys) => sys,
+            None => Implicit::new(self),
+        }
+    }
+
+    /// Linearises the forces at the current state in one pass over the
+    /// springs: all forces into `f` ([`Self::total_forces`]'s), the block
+    /// matrix `M + c D + c^2 K` into `sys.bx`, where `D` holds the mass
+    /// damping, the back dashpots and the springs' dashpots and `K` the
+    /// springs' stiffness blocks and the back springs, and `c f - c K d`
+    /// into `sys.rhs`. Returns the largest strain.
+    pub(super) fn linearise(
+        &mut self,
+        sys: &mut Implicit,
+        c: f64,
+        d: &[DVec3],
+        f: &mut Vec<DVec3>,
+    ) -> f64 {
+        f.clear();
+        f.extend((0..self.positions.len()).map(|i| {
+            self.external[i]
+                + self.masses[i] * (self.params.gravity - self.mass_damping[i] * self.velocities[i])
+        }));
+        sys.bx.fill(DMat3::ZERO);
+        sys.rhs.fill(DVec3::ZERO);
+        let (x, v) = (&self.positions, &self.velocities);
+        let springs = &self.springs;
+        let mut lengths = std::mem::take(&mut self.scratch_lengths);
+        if !self.lengths_current || lengths.len() != springs.len() {
+            springs.lengths(x, &mut lengths);
+        }
+        self.lengths_current = false;
+        let mut max_strain = 0.0f64;
+        for (s, &l) in lengths.iter().enumerate() {
+            let t = springs.terms(s, x, v, l);
+            // NaN (a non-finite node) is kept, unlike with `f64::max`.
+            if t.strain > max_strain || t.strain.is_nan() {
+                max_strain = t.strain;
+            }
+            let (a, b) = (springs.a[s] as usize, springs.b[s] as usize);
+            f[a] += t.force;
+            f[b] -= t.force;
+            let (ba, bb) = (sys.node_block[a], sys.node_block[b]);
+            if ba == NONE && bb == NONE {
+                continue;
+            }
+            let block = SpringTerms::outer_plus_identity(
+                t.n,
+                c * (c * t.axial + springs.damping[s]),
+                c * c * t.lateral,
+            );
+            // -c (K d)_a = c K_e (d_b - d_a) goes to a, minus to b.
+            let dd = d[b] - d[a];
+            let kds = c * (t.n * (t.axial * t.n.dot(dd)) + t.lateral * dd);
+            if ba != NONE {
+                sys.bx[sys.diag_slot[ba]] += block;
+                sys.rhs[ba] += kds;
+            }
+            if bb != NONE {
+                sys.bx[sys.diag_slot[bb]] += block;
+                sys.rhs[bb] -= kds;
+            }
+            if let Some(slot) = sys.off_slot[s] {
+                sys.bx[slot] -= block;
+            }
+        }
+        self.scratch_lengths = lengths;
+        self.add_back_spring_forces(f);
+        for (blk, &i) in sys.block_node.iter().enumerate() {
+            let m = self.masses[i];
+            let diag = m * (1.0 + c * self.mass_damping[i])
+                + c * c * self.back_stiffness[i]
+                + c * self.back_damping[i];
+            let slot = sys.diag_slot[blk];
+            sys.bx[slot] += DMat3::from_diagonal(DVec3::splat(diag));
+            sys.rhs[blk] += c * (f[i] - self.back_stiffness[i] * d[i]);
+        }
+        max_strain
+    }
+
+    /// Factors the assembled matrix and solves for `sys.rhs` in place.
+    pub(super) fn factor_and_solve(&self, sys: &mut Implicit) -> Result<(), RodError> {
+        if let Err(e) = sys.ldl.factor(&sys.bp, &sys.bi, &sys.bx) {
+            return Err(RodError::Unstable {
+                time: self.time,
+                reason: format!(
+                    "the implicit system lost positive definiteness (pivot {:.3e} at column {})",
+                    e.pivot, e.column
+                ),
+            });
+        }
+        let mut rhs = std::mem::take(&mut sys.rhs);
+        sys.ldl.solve(&mut rhs);
+        sys.rhs = rhs;
+        Ok(())
+    }
+}
