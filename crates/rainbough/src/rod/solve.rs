@@ -194,6 +194,12 @@ impl BlockLdl {
         }
     }
 
+    /// The independent parts, ranges of block columns `[start, end)` in
+    /// order (one covering every column if the system is not split).
+    pub(crate) fn parts(&self) -> &[(usize, usize)] {
+        &self.parts
+    }
+
     /// Factors the values `bx` (same pattern as the symbolic analysis):
     /// the independent parts in parallel, then their separator.
     pub fn factor(

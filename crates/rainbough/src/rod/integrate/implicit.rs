@@ -23,6 +23,15 @@ pub(super) struct Implicit {
     /// Per spring: index in `bx` of its off-diagonal block (if both ends
     /// free).
     off_slot: Vec<Option<usize>>,
+    /// Per part of the factorisation ([`BlockLdl::parts`]): the springs
+    /// whose free ends are all in it, assembled in parallel; then the
+    /// others, after them.
+    part_springs: Vec<Vec<u32>>,
+    other_springs: Vec<u32>,
+    /// The ranges of `bx` of the columns in no part.
+    separator_slots: Vec<(usize, usize)>,
+    /// Forces on the free nodes, by block, N.
+    forces: Vec<DVec3>,
     ldl: BlockLdl,
     pub(super) rhs: Vec<DVec3>,
 }
@@ -152,6 +161,33 @@ impl Implicit {
             .collect();
         let ldl = BlockLdl::symbolic(nb, &bp, &bi);
         let nnz = bi.len();
+        let parts = ldl.parts();
+        let mut part_springs = vec![Vec::new(); parts.len()];
+        let mut other_springs = Vec::new();
+        for s in 0..sys.springs.len() {
+            let ends = [
+                node_block[sys.springs.a[s] as usize],
+                node_block[sys.springs.b[s] as usize],
+            ];
+            let free = ends.iter().filter(|&&e| e != NONE);
+            let part = parts.iter().position(|&(start, end)| {
+                free.clone().count() > 0 && free.clone().all(|&e| (start..end).contains(&e))
+            });
+            match part {
+                Some(p) => part_springs[p].push(s as u32),
+                None => other_springs.push(s as u32),
+            }
+        }
+        let mut separator_slots: Vec<(usize, usize)> = Vec::new();
+        for k in 0..nb {
+            if parts.iter().any(|&(start, end)| (start..end).contains(&k)) {
+                continue;
+            }
+            match separator_slots.last_mut() {
+                Some(last) if last.1 == bp[k] => last.1 = bp[k + 1],
+                _ => separator_slots.push((bp[k], bp[k + 1])),
+            }
+        }
         Self {
             node_block,
             block_node,
@@ -160,6 +196,10 @@ impl Implicit {
             bx: vec![DMat3::ZERO; nnz],
             diag_slot,
             off_slot,
+            part_springs,
+            other_springs,
+            separator_slots,
+            forces: vec![DVec3::ZERO; nb],
             ldl,
             rhs: vec![DVec3::ZERO; nb],
         }
@@ -219,20 +259,8 @@ impl RodSystem {
     /// damping, the back dashpots and the springs' dashpots and `K` the
     /// springs' stiffness blocks and the back springs, and `c f - c K d`
     /// into `sys.rhs`. Returns the largest strain.
-    pub(super) fn linearise(
-        &mut self,
-        sys: &mut Implicit,
-        c: f64,
-        d: &[DVec3],
-        f: &mut Vec<DVec3>,
-    ) -> f64 {
-        f.clear();
-        f.extend((0..self.positions.len()).map(|i| {
-            self.external[i]
-                + self.masses[i] * (self.params.gravity - self.mass_damping[i] * self.velocities[i])
-        }));
-        sys.bx.fill(DMat3::ZERO);
-        sys.rhs.fill(DVec3::ZERO);
+    pub(super) fn linearise(&mut self, sys: &mut Implicit, c: f64, d: &[DVec3]) -> f64 {
+        use rayon::prelude::*;
         let (x, v) = (&self.positions, &self.velocities);
         let springs = &self.springs;
         let mut lengths = std::mem::take(&mut self.scratch_lengths);
@@ -240,42 +268,115 @@ impl RodSystem {
             springs.lengths(x, &mut lengths);
         }
         self.lengths_current = false;
-        let mut max_strain = 0.0f64;
-        for (s, &l) in lengths.iter().enumerate() {
-            let t = springs.terms(s, x, v, l);
-            // NaN (a non-finite node) is kept, unlike with `f64::max`.
-            if t.strain > max_strain || t.strain.is_nan() {
-                max_strain = t.strain;
+        let mut frames = std::mem::take(&mut self.scratch_frames);
+        self.anchor_frames_into(&mut frames);
+        // External, gravity, mass damping and back springs on each free
+        // node.
+        for (blk, &i) in sys.block_node.iter().enumerate() {
+            let mut fi = self.external[i]
+                + self.masses[i] * (self.params.gravity - self.mass_damping[i] * v[i]);
+            if self.params.back_spring_ratio > 0.0
+                && let Some(a) = self.anchors[i]
+            {
+                let rest = frames[a.rod.0 as usize].transform_point3(a.local);
+                fi -= self.back_stiffness[i] * (x[i] - rest) + self.back_damping[i] * v[i];
             }
-            let (a, b) = (springs.a[s] as usize, springs.b[s] as usize);
-            f[a] += t.force;
-            f[b] -= t.force;
-            let (ba, bb) = (sys.node_block[a], sys.node_block[b]);
-            if ba == NONE && bb == NONE {
-                continue;
+            sys.forces[blk] = fi;
+        }
+        self.scratch_frames = frames;
+        sys.rhs.fill(DVec3::ZERO);
+        let Implicit {
+            node_block,
+            bp,
+            bx,
+            diag_slot,
+            off_slot,
+            part_springs,
+            other_springs,
+            separator_slots,
+            forces,
+            rhs,
+            ldl,
+            ..
+        } = &mut *sys;
+        let assemble = |list: &[u32], view: &mut Assembly| -> f64 {
+            let mut max_strain = 0.0f64;
+            for &s in list {
+                let s = s as usize;
+                let t = springs.terms(s, x, v, lengths[s]);
+                // NaN (a non-finite node) is kept, unlike with `f64::max`.
+                if t.strain > max_strain || t.strain.is_nan() {
+                    max_strain = t.strain;
+                }
+                let (a, b) = (springs.a[s] as usize, springs.b[s] as usize);
+                let (ba, bb) = (node_block[a], node_block[b]);
+                if ba == NONE && bb == NONE {
+                    continue;
+                }
+                let block = SpringTerms::outer_plus_identity(
+                    t.n,
+                    c * (c * t.axial + springs.damping[s]),
+                    c * c * t.lateral,
+                );
+                // -c (K d)_a = c K_e (d_b - d_a) goes to a, minus to b.
+                let dd = d[b] - d[a];
+                let kds = c * (t.n * (t.axial * t.n.dot(dd)) + t.lateral * dd);
+                if ba != NONE {
+                    view.forces[ba - view.start] += t.force;
+                    view.bx[diag_slot[ba] - view.slot] += block;
+                    view.rhs[ba - view.start] += kds;
+                }
+                if bb != NONE {
+                    view.forces[bb - view.start] -= t.force;
+                    view.bx[diag_slot[bb] - view.slot] += block;
+                    view.rhs[bb - view.start] -= kds;
+                }
+                if let Some(slot) = off_slot[s] {
+                    view.bx[slot - view.slot] -= block;
+                }
             }
-            let block = SpringTerms::outer_plus_identity(
-                t.n,
-                c * (c * t.axial + springs.damping[s]),
-                c * c * t.lateral,
-            );
-            // -c (K d)_a = c K_e (d_b - d_a) goes to a, minus to b.
-            let dd = d[b] - d[a];
-            let kds = c * (t.n * (t.axial * t.n.dot(dd)) + t.lateral * dd);
-            if ba != NONE {
-                sys.bx[sys.diag_slot[ba]] += block;
-                sys.rhs[ba] += kds;
-            }
-            if bb != NONE {
-                sys.bx[sys.diag_slot[bb]] += block;
-                sys.rhs[bb] -= kds;
-            }
-            if let Some(slot) = sys.off_slot[s] {
-                sys.bx[slot] -= block;
+            max_strain
+        };
+        let parts = ldl.parts();
+        let mut views = split_assembly(parts, bp, &mut bx[..], &mut forces[..], &mut rhs[..]);
+        let mut part_assemble = |(view, list): (&mut Assembly, &Vec<u32>)| {
+            view.bx.fill(DMat3::ZERO);
+            assemble(list, view)
+        };
+        let strains: Vec<f64> = if views.len() > 1 {
+            views
+                .par_iter_mut()
+                .zip(part_springs.par_iter())
+                .map(part_assemble)
+                .collect()
+        } else {
+            views
+                .iter_mut()
+                .zip(part_springs.iter())
+                .map(&mut part_assemble)
+                .collect()
+        };
+        drop(views);
+        // The springs between parts and the separator's, after all parts,
+        // into the separator's columns (zeroed first).
+        for &(from, to) in separator_slots.iter() {
+            bx[from..to].fill(DMat3::ZERO);
+        }
+        let mut all = Assembly {
+            start: 0,
+            slot: 0,
+            bx: &mut bx[..],
+            forces: &mut forces[..],
+            rhs: &mut rhs[..],
+        };
+        let others = assemble(other_springs, &mut all);
+        let mut max_strain = others;
+        for s in strains {
+            if s > max_strain || s.is_nan() {
+                max_strain = s;
             }
         }
         self.scratch_lengths = lengths;
-        self.add_back_spring_forces(f);
         for (blk, &i) in sys.block_node.iter().enumerate() {
             let m = self.masses[i];
             let diag = m * (1.0 + c * self.mass_damping[i])
@@ -283,7 +384,7 @@ impl RodSystem {
                 + c * self.back_damping[i];
             let slot = sys.diag_slot[blk];
             sys.bx[slot] += DMat3::from_diagonal(DVec3::splat(diag));
-            sys.rhs[blk] += c * (f[i] - self.back_stiffness[i] * d[i]);
+            sys.rhs[blk] += c * (sys.forces[blk] - self.back_stiffness[i] * d[i]);
         }
         max_strain
     }
@@ -304,4 +405,46 @@ impl RodSystem {
         sys.rhs = rhs;
         Ok(())
     }
+}
+
+/// The part of the matrix, forces and right-hand side one part assembles:
+/// blocks `[start, ..)` and matrix slots `[slot, ..)`.
+struct Assembly<'a> {
+    start: usize,
+    slot: usize,
+    bx: &'a mut [DMat3],
+    forces: &'a mut [DVec3],
+    rhs: &'a mut [DVec3],
+}
+
+/// Each part's columns of the matrix and rows of the forces and the
+/// right-hand side, borrowed apart.
+fn split_assembly<'a>(
+    parts: &[(usize, usize)],
+    bp: &[usize],
+    mut bx: &'a mut [DMat3],
+    mut forces: &'a mut [DVec3],
+    mut rhs: &'a mut [DVec3],
+) -> Vec<Assembly<'a>> {
+    let (mut at, mut slot_at) = (0usize, 0usize);
+    let mut out = Vec::with_capacity(parts.len());
+    for &(s, e) in parts {
+        let (mine_bx, rest) =
+            std::mem::take(&mut bx)[bp[s] - slot_at..].split_at_mut(bp[e] - bp[s]);
+        bx = rest;
+        let (mine_f, rest) = std::mem::take(&mut forces)[s - at..].split_at_mut(e - s);
+        forces = rest;
+        let (mine_r, rest) = std::mem::take(&mut rhs)[s - at..].split_at_mut(e - s);
+        rhs = rest;
+        out.push(Assembly {
+            start: s,
+            slot: bp[s],
+            bx: mine_bx,
+            forces: mine_f,
+            rhs: mine_r,
+        });
+        at = e;
+        slot_at = bp[e];
+    }
+    out
 }

@@ -544,13 +544,12 @@ impl RodSystem {
     }
 
     fn implicit_step(&mut self, h: f64) -> Result<f64, RodError> {
-        let mut f = std::mem::take(&mut self.scratch_forces);
         let mut sys = self.take_implicit();
         // (M + h D + h^2 K) dv = h f - h K (h v).
         let mut hv = std::mem::take(&mut self.scratch_positions);
         hv.clear();
         hv.extend(self.velocities.iter().map(|v| h * *v));
-        let strain = self.linearise(&mut sys, h, &hv, &mut f);
+        let strain = self.linearise(&mut sys, h, &hv);
         self.scratch_positions = hv;
         let result = self.factor_and_solve(&mut sys);
         if result.is_ok() {
@@ -561,7 +560,6 @@ impl RodSystem {
             }
         }
         self.cache.implicit = Some(sys);
-        self.scratch_forces = f;
         result.map(|()| strain)
     }
 
@@ -589,7 +587,6 @@ impl RodSystem {
             return Ok(strain);
         };
         let c = 2.0 * h / 3.0;
-        let mut f = std::mem::take(&mut self.scratch_forces);
         let mut sys = self.take_implicit();
         let mut d = std::mem::take(&mut self.scratch_positions);
         d.clear();
@@ -598,7 +595,7 @@ impl RodSystem {
                 (self.positions[i] - previous.positions[i]) / 3.0 + c * self.velocities[i]
             }),
         );
-        let strain = self.linearise(&mut sys, c, &d, &mut f);
+        let strain = self.linearise(&mut sys, c, &d);
         for (blk, &i) in sys.block_node.iter().enumerate() {
             sys.rhs[blk] -= self.masses[i] * (previous.velocities[i] - self.velocities[i]) / 3.0;
         }
@@ -616,7 +613,6 @@ impl RodSystem {
             self.cache.previous = Some(previous);
         }
         self.cache.implicit = Some(sys);
-        self.scratch_forces = f;
         result.map(|()| strain)
     }
 }
