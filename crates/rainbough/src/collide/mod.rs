@@ -40,6 +40,11 @@ use crate::leaf::LeafTemplate;
 use crate::rod::{Frame, RingId};
 use crate::skeleton::skin::Skin;
 
+/// Fewest boxes a thread takes at a time when they are found in parallel;
+/// under twice as many are found on the calling thread (handing work to
+/// the pool costs more than finding a few hundred boxes).
+const PAR_MIN: usize = 512;
+
 /// Boxes are padded by this share of the scene's size against rounding.
 const PAD: f64 = 1e-9;
 
@@ -306,10 +311,18 @@ impl Collider {
     /// The swept boxes of every top-level object: leaves, then bark
     /// triangles.
     fn top_boxes(&self) -> Vec<Aabb> {
-        let mut boxes = Vec::with_capacity(self.leaf_now.len() + self.bark_triangles.len());
-        for (i, &t) in self.leaf_template.iter().enumerate() {
-            boxes.push(self.leaf_box(i, t));
-        }
+        let leaf = |(i, &t): (usize, &usize)| self.leaf_box(i, t);
+        let mut boxes: Vec<Aabb> = if self.leaf_template.len() < 2 * PAR_MIN {
+            self.leaf_template.iter().enumerate().map(leaf).collect()
+        } else {
+            self.leaf_template
+                .par_iter()
+                .enumerate()
+                .with_min_len(PAR_MIN)
+                .map(leaf)
+                .collect()
+        };
+        boxes.reserve(self.chunk_now.len());
         // Bark chunks: their boxes at both ends of the step.
         for (a, b) in self.chunk_previous.iter().zip(&self.chunk_now) {
             boxes.push(Aabb::new(
@@ -326,20 +339,27 @@ impl Collider {
     /// to, so within the union of the chunk's rest boxes per ring, each
     /// moved by its ring.
     fn chunk_boxes(&self, maps: &[DAffine3]) -> Vec<(DVec3, DVec3)> {
-        (0..self.chunk_start.len() - 1)
-            .map(|c| {
-                let (mut lo, mut hi) =
-                    (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
-                for &(ring, centre, half) in
-                    &self.ring_boxes[self.ring_box_start[c]..self.ring_box_start[c + 1]]
-                {
-                    let (c, h) = moved_box(&maps[ring.0 as usize], centre, half);
-                    lo = lo.min(c - h);
-                    hi = hi.max(c + h);
-                }
-                (lo, hi)
-            })
-            .collect()
+        let chunk = |c: usize| {
+            let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+            for &(ring, centre, half) in
+                &self.ring_boxes[self.ring_box_start[c]..self.ring_box_start[c + 1]]
+            {
+                let (c, h) = moved_box(&maps[ring.0 as usize], centre, half);
+                lo = lo.min(c - h);
+                hi = hi.max(c + h);
+            }
+            (lo, hi)
+        };
+        let chunks = self.chunk_start.len() - 1;
+        if chunks < 2 * PAR_MIN {
+            (0..chunks).map(chunk).collect()
+        } else {
+            (0..chunks)
+                .into_par_iter()
+                .with_min_len(PAR_MIN)
+                .map(chunk)
+                .collect()
+        }
     }
 
     fn leaf_box(&self, i: usize, template: usize) -> Aabb {
