@@ -171,6 +171,10 @@ pub(crate) struct ColliderState {
 /// cheaper than keeping thousands of entries up to date every step. At
 /// most 48 vertices, so a chunk's corners fit in a byte.
 const BARK_CHUNK: usize = 16;
+const _: () = assert!(
+    3 * BARK_CHUNK <= 256,
+    "a chunk's corners must fit in a byte"
+);
 
 /// The box (centre, half size) holding the box `(c, h)` moved by `map`.
 fn moved_box(map: &DAffine3, c: DVec3, h: DVec3) -> (DVec3, DVec3) {
@@ -370,8 +374,13 @@ impl Collider {
         // up to the largest displacement of a point of its box: at most
         // the origin's plus |R_b - R_a| = 2 sin(theta / 2) times the
         // farthest corner's distance, with theta the turn between them.
-        let cos_half = a.rotation.dot(b.rotation).abs().min(1.0);
-        let turn = 2.0 * (1.0 - cos_half * cos_half).sqrt();
+        // The relative rotation's vector part has length sin(theta / 2),
+        // which, unlike sqrt(1 - cos^2), keeps small turns.
+        let turn = 2.0
+            * (b.rotation * a.rotation.conjugate())
+                .xyz()
+                .length()
+                .min(1.0);
         let swing = a.origin.distance(b.origin) + turn * (centre.length() + half.length());
         let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
         for f in [a, b] {

@@ -251,7 +251,9 @@ impl BlockLdl {
                 &mut d_inv_t[..],
                 &mut y[..],
             );
-            // The first failure in column order, as a sequential pass.
+            // The first failure of the first part that fails (fixed by
+            // the pattern, not by the threads; a sequential pass might
+            // have met a later part's or the separator's first).
             let results: Vec<Result<(), NotPositiveDefinite>> = views
                 .into_par_iter()
                 .map(|mut part| {
@@ -271,11 +273,10 @@ impl BlockLdl {
             d_inv_t,
             y,
         };
-        if parts.len() <= 1 {
+        if parts.len() == 1 {
             // One part (a small system): no threads.
-            for &(start, end) in parts.iter() {
-                (start..end).try_for_each(|k| factor_row_dispatch(&shared, &mut all, k))?;
-            }
+            let (start, end) = parts[0];
+            (start..end).try_for_each(|k| factor_row_dispatch(&shared, &mut all, k))?;
         }
         for &k in separator.iter() {
             factor_row_dispatch(&shared, &mut all, k)?;
@@ -369,7 +370,8 @@ impl BlockLdl {
 /// parents, so a subtree of `size` nodes rooted at `r` is contiguous when
 /// it is `[r + 1 - size, r]`), with their ancestors as the separator.
 /// Subtrees are kept whole up to an eighth of the system; neighbouring
-/// ones are merged into parts of at least a sixteenth.
+/// ones are merged while a part is smaller than a sixteenth. Subtrees
+/// that are not contiguous join the separator.
 fn split_subtrees(parent: &[usize]) -> (Vec<(usize, usize)>, Vec<usize>) {
     let n = parent.len();
     if n < PARALLEL_MIN_BLOCKS {

@@ -105,11 +105,7 @@ impl SpringSet {
         self.lengths(x, out);
         let mut max_strain = 0.0f64;
         for (&[l, _], &l0) in out.iter().zip(&self.rest_length) {
-            let strain = (l - l0).abs() / l0;
-            // NaN (a non-finite node) is kept, unlike with `f64::max`.
-            if strain > max_strain || (strain.is_nan() && !max_strain.is_nan()) {
-                max_strain = strain;
-            }
+            max_strain = max_keeping_nan(max_strain, (l - l0).abs() / l0);
         }
         max_strain
     }
@@ -157,10 +153,7 @@ impl SpringSet {
         let mut max_strain = 0.0f64;
         for s in 0..self.len() {
             let t = self.terms_here(s, x, v);
-            // NaN (a non-finite node) is kept, unlike with `f64::max`.
-            if t.strain > max_strain || t.strain.is_nan() {
-                max_strain = t.strain;
-            }
+            max_strain = max_keeping_nan(max_strain, t.strain);
             f[self.a[s] as usize] += t.force;
             f[self.b[s] as usize] -= t.force;
         }
@@ -195,8 +188,16 @@ impl SpringSet {
     /// on `b` by the position of `a`) at positions `x`, with the geometric
     /// part dropped under compression.
     pub(crate) fn stiffness_block(&self, s: usize, x: &[DVec3]) -> DMat3 {
+        // The velocities only enter the force, which is not used here.
         self.terms_here(s, x, x).stiffness()
     }
+}
+
+/// The larger of two strains, NaN (a non-finite node) if either is, unlike
+/// `f64::max`.
+#[inline(always)]
+pub(crate) fn max_keeping_nan(a: f64, b: f64) -> f64 {
+    if b > a || b.is_nan() { b } else { a }
 }
 
 /// One spring's force, strain and stiffness at a state

@@ -31,7 +31,7 @@ use crate::world::WorldState;
 pub const CHECKPOINT_FILE: &str = "checkpoint.bin";
 
 /// Version of the checkpoint layout.
-pub const CHECKPOINT_FORMAT: u32 = 1;
+pub const CHECKPOINT_FORMAT: u32 = 2;
 
 const MAGIC: &[u8; 16] = b"RAINBOUGH-CKPT\0\0";
 

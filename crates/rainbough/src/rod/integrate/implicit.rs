@@ -4,7 +4,7 @@
 use glam::{DMat3, DVec3};
 
 use crate::rod::solve::BlockLdl;
-use crate::rod::springs::SpringTerms;
+use crate::rod::springs::{SpringTerms, max_keeping_nan};
 use crate::rod::{RodError, RodRoot, RodSystem};
 
 /// The sparse system of the implicit steps.
@@ -70,9 +70,10 @@ impl Implicit {
         let mut block_node = Vec::new();
         // Nodes in no ring (rigid attachments such as leaves) just before
         // the ring they hang from: each couples to one ring only, so
-        // eliminating them first adds no fill, and with them there every
-        // subtree of the system is a contiguous range of blocks, which
-        // the factorisation splits among threads.
+        // eliminating them first adds no fill, and with them there the
+        // subtree of every rod (its children and its own rings) is a
+        // contiguous range of blocks, which the factorisation splits among
+        // threads.
         let mut ring_of = vec![NONE; nnodes];
         for (r, ring) in sys.ring_nodes.iter().enumerate() {
             for n in ring {
@@ -116,7 +117,8 @@ impl Implicit {
                 }
             }
         }
-        // Nodes hanging from a ring no rod owns (a clamped root's).
+        // Every ring belongs to a rod, so this places nothing; it keeps a
+        // node the loops above missed free rather than fixed.
         for nodes in &hanging {
             for &i in nodes {
                 push(i, &mut node_block, &mut block_node);
@@ -253,14 +255,25 @@ impl RodSystem {
         }
     }
 
-    /// Linearises the forces at the current state in one pass over the
-    /// springs: all forces into `f` ([`Self::total_forces`]'s), the block
-    /// matrix `M + c D + c^2 K` into `sys.bx`, where `D` holds the mass
-    /// damping, the back dashpots and the springs' dashpots and `K` the
-    /// springs' stiffness blocks and the back springs, and `c f - c K d`
-    /// into `sys.rhs`. Returns the largest strain.
+    /// Linearises the forces at the current state: the forces on the free
+    /// nodes into `sys.forces` (by block; [`Self::total_forces`]'s), the
+    /// block matrix `M + c D + c^2 K` into `sys.bx`, where `D` holds the
+    /// mass damping, the back dashpots and the springs' dashpots and `K`
+    /// the springs' stiffness blocks and the back springs, and `c f - c K
+    /// d` into `sys.rhs`. The springs of each part of the factorisation's
+    /// partition are assembled in parallel, then those between parts.
+    /// Returns the largest strain.
     pub(super) fn linearise(&mut self, sys: &mut Implicit, c: f64, d: &[DVec3]) -> f64 {
         use rayon::prelude::*;
+        // External, gravity, mass damping and back springs on each free
+        // node.
+        for (blk, &i) in sys.block_node.iter().enumerate() {
+            sys.forces[blk] = self.external[i]
+                + self.masses[i]
+                    * (self.params.gravity - self.mass_damping[i] * self.velocities[i]);
+        }
+        let block_node = &sys.block_node;
+        self.add_back_spring_forces_by(&mut sys.forces, |k| block_node[k]);
         let (x, v) = (&self.positions, &self.velocities);
         let springs = &self.springs;
         let mut lengths = std::mem::take(&mut self.scratch_lengths);
@@ -268,22 +281,6 @@ impl RodSystem {
             springs.lengths(x, &mut lengths);
         }
         self.lengths_current = false;
-        let mut frames = std::mem::take(&mut self.scratch_frames);
-        self.anchor_frames_into(&mut frames);
-        // External, gravity, mass damping and back springs on each free
-        // node.
-        for (blk, &i) in sys.block_node.iter().enumerate() {
-            let mut fi = self.external[i]
-                + self.masses[i] * (self.params.gravity - self.mass_damping[i] * v[i]);
-            if self.params.back_spring_ratio > 0.0
-                && let Some(a) = self.anchors[i]
-            {
-                let rest = frames[a.rod.0 as usize].transform_point3(a.local);
-                fi -= self.back_stiffness[i] * (x[i] - rest) + self.back_damping[i] * v[i];
-            }
-            sys.forces[blk] = fi;
-        }
-        self.scratch_frames = frames;
         sys.rhs.fill(DVec3::ZERO);
         let Implicit {
             node_block,
@@ -304,10 +301,7 @@ impl RodSystem {
             for &s in list {
                 let s = s as usize;
                 let t = springs.terms(s, x, v, lengths[s]);
-                // NaN (a non-finite node) is kept, unlike with `f64::max`.
-                if t.strain > max_strain || t.strain.is_nan() {
-                    max_strain = t.strain;
-                }
+                max_strain = max_keeping_nan(max_strain, t.strain);
                 let (a, b) = (springs.a[s] as usize, springs.b[s] as usize);
                 let (ba, bb) = (node_block[a], node_block[b]);
                 if ba == NONE && bb == NONE {
@@ -370,12 +364,7 @@ impl RodSystem {
             rhs: &mut rhs[..],
         };
         let others = assemble(other_springs, &mut all);
-        let mut max_strain = others;
-        for s in strains {
-            if s > max_strain || s.is_nan() {
-                max_strain = s;
-            }
-        }
+        let max_strain = strains.into_iter().fold(others, max_keeping_nan);
         self.scratch_lengths = lengths;
         for (blk, &i) in sys.block_node.iter().enumerate() {
             let m = self.masses[i];

@@ -507,18 +507,28 @@ impl RodSystem {
         strain
     }
 
-    /// Adds the back springs' and back dashpots' forces to `f`.
+    /// Adds the back springs' and back dashpots' forces to `f`, by node.
     fn add_back_spring_forces(&mut self, f: &mut [DVec3]) {
+        self.add_back_spring_forces_by(f, |k| k);
+    }
+
+    /// Adds the back springs' and back dashpots' forces on node
+    /// `node(k)` to `f[k]`.
+    pub(super) fn add_back_spring_forces_by(
+        &mut self,
+        f: &mut [DVec3],
+        node: impl Fn(usize) -> usize,
+    ) {
         if self.params.back_spring_ratio <= 0.0 {
             return;
         }
         let mut frames = std::mem::take(&mut self.scratch_frames);
         self.anchor_frames_into(&mut frames);
-        for (i, fi) in f.iter_mut().enumerate() {
+        for (k, fk) in f.iter_mut().enumerate() {
+            let i = node(k);
             if let Some(a) = self.anchors[i] {
-                let frame = frames[a.rod.0 as usize];
-                let rest = frame.transform_point3(a.local);
-                *fi -= self.back_stiffness[i] * (self.positions[i] - rest)
+                let rest = frames[a.rod.0 as usize].transform_point3(a.local);
+                *fk -= self.back_stiffness[i] * (self.positions[i] - rest)
                     + self.back_damping[i] * self.velocities[i];
             }
         }
