@@ -412,47 +412,54 @@ fn split_subtrees(parent: &[usize]) -> (Vec<(usize, usize)>, Vec<usize>) {
     (parts, separator)
 }
 
+/// Hands out ascending, disjoint ranges of a slice as mutable slices of
+/// their own, for parts that work on them at the same time.
+pub(crate) struct Ranges<'a, T> {
+    rest: &'a mut [T],
+    at: usize,
+}
+
+impl<'a, T> Ranges<'a, T> {
+    pub(crate) fn new(slice: &'a mut [T]) -> Self {
+        Self { rest: slice, at: 0 }
+    }
+
+    /// Elements `[start, end)` of the slice (`start` at or after the end
+    /// of the last range taken).
+    pub(crate) fn take(&mut self, start: usize, end: usize) -> &'a mut [T] {
+        let rest = std::mem::take(&mut self.rest);
+        let (mine, rest) = rest[start - self.at..].split_at_mut(end - start);
+        self.rest = rest;
+        self.at = end;
+        mine
+    }
+}
+
 /// Each part's columns of the factor and its scratch, borrowed apart.
 fn split_parts<'a>(
     parts: &[(usize, usize)],
     lp: &[usize],
-    mut lnz: &'a mut [usize],
-    mut li: &'a mut [usize],
-    mut lx: &'a mut [Block4],
-    mut d_inv_t: &'a mut [Block4],
-    mut y: &'a mut [Block4],
+    lnz: &'a mut [usize],
+    li: &'a mut [usize],
+    lx: &'a mut [Block4],
+    d_inv_t: &'a mut [Block4],
+    y: &'a mut [Block4],
 ) -> Vec<Part<'a>> {
-    let (mut at, mut lat) = (0usize, 0usize);
-    let mut out = Vec::with_capacity(parts.len());
-    for &(s, e) in parts {
-        let (skip, take) = (s - at, e - s);
-        let (lskip, ltake) = (lp[s] - lat, lp[e] - lp[s]);
-        let cut = |v: &mut &'a mut [usize], skip: usize, take: usize| {
-            let rest = std::mem::take(v);
-            let (mine, rest) = rest[skip..].split_at_mut(take);
-            *v = rest;
-            mine
-        };
-        let cut4 = |v: &mut &'a mut [Block4], skip: usize, take: usize| {
-            let rest = std::mem::take(v);
-            let (mine, rest) = rest[skip..].split_at_mut(take);
-            *v = rest;
-            mine
-        };
-        out.push(Part {
+    let (mut lnz, mut li, mut lx) = (Ranges::new(lnz), Ranges::new(li), Ranges::new(lx));
+    let (mut d_inv_t, mut y) = (Ranges::new(d_inv_t), Ranges::new(y));
+    parts
+        .iter()
+        .map(|&(s, e)| Part {
             start: s,
             end: e,
             lstart: lp[s],
-            lnz: cut(&mut lnz, skip, take),
-            li: cut(&mut li, lskip, ltake),
-            lx: cut4(&mut lx, lskip, ltake),
-            d_inv_t: cut4(&mut d_inv_t, skip, take),
-            y: cut4(&mut y, skip, take),
-        });
-        at = e;
-        lat = lp[e];
-    }
-    out
+            lnz: lnz.take(s, e),
+            li: li.take(lp[s], lp[e]),
+            lx: lx.take(lp[s], lp[e]),
+            d_inv_t: d_inv_t.take(s, e),
+            y: y.take(s, e),
+        })
+        .collect()
 }
 
 /// Each part's rows of `b`, borrowed apart: `(start, end, rows)`.
@@ -460,16 +467,8 @@ fn split_rows<'a>(
     parts: &[(usize, usize)],
     b: &'a mut [DVec3],
 ) -> Vec<(usize, usize, &'a mut [DVec3])> {
-    let mut rest = b;
-    let mut at = 0;
-    let mut out = Vec::with_capacity(parts.len());
-    for &(s, e) in parts {
-        let (mine, tail) = std::mem::take(&mut rest)[s - at..].split_at_mut(e - s);
-        rest = tail;
-        at = e;
-        out.push((s, e, mine));
-    }
-    out
+    let mut b = Ranges::new(b);
+    parts.iter().map(|&(s, e)| (s, e, b.take(s, e))).collect()
 }
 
 /// [`factor_row`], compiled for AVX2 where the CPU has it: the same IEEE

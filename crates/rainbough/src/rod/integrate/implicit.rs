@@ -3,7 +3,7 @@
 
 use glam::{DMat3, DVec3};
 
-use crate::rod::solve::BlockLdl;
+use crate::rod::solve::{BlockLdl, Ranges};
 use crate::rod::springs::{SpringTerms, max_keeping_nan};
 use crate::rod::{RodError, RodRoot, RodSystem};
 
@@ -411,29 +411,19 @@ struct Assembly<'a> {
 fn split_assembly<'a>(
     parts: &[(usize, usize)],
     bp: &[usize],
-    mut bx: &'a mut [DMat3],
-    mut forces: &'a mut [DVec3],
-    mut rhs: &'a mut [DVec3],
+    bx: &'a mut [DMat3],
+    forces: &'a mut [DVec3],
+    rhs: &'a mut [DVec3],
 ) -> Vec<Assembly<'a>> {
-    let (mut at, mut slot_at) = (0usize, 0usize);
-    let mut out = Vec::with_capacity(parts.len());
-    for &(s, e) in parts {
-        let (mine_bx, rest) =
-            std::mem::take(&mut bx)[bp[s] - slot_at..].split_at_mut(bp[e] - bp[s]);
-        bx = rest;
-        let (mine_f, rest) = std::mem::take(&mut forces)[s - at..].split_at_mut(e - s);
-        forces = rest;
-        let (mine_r, rest) = std::mem::take(&mut rhs)[s - at..].split_at_mut(e - s);
-        rhs = rest;
-        out.push(Assembly {
+    let (mut bx, mut forces, mut rhs) = (Ranges::new(bx), Ranges::new(forces), Ranges::new(rhs));
+    parts
+        .iter()
+        .map(|&(s, e)| Assembly {
             start: s,
             slot: bp[s],
-            bx: mine_bx,
-            forces: mine_f,
-            rhs: mine_r,
-        });
-        at = e;
-        slot_at = bp[e];
-    }
-    out
+            bx: bx.take(bp[s], bp[e]),
+            forces: forces.take(s, e),
+            rhs: rhs.take(s, e),
+        })
+        .collect()
 }
