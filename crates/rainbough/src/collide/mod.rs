@@ -527,19 +527,11 @@ impl Collider {
     /// triangle's own displacement in the step.
     fn cast_chunk(&self, chunk: usize, p0: DVec3, p1: DVec3) -> Option<(f64, DVec3, Target)> {
         let vertices = &self.chunk_vertices[self.chunk_start[chunk]..self.chunk_start[chunk + 1]];
-        let (rest, influence) = (self.bark_skin.rest(), self.bark_skin.influences());
-        let place = |maps: &[DAffine3], v: u32| -> DVec3 {
-            let p = rest[v as usize];
-            influence[v as usize]
-                .iter()
-                .map(|&(ring, w)| w * maps[ring.0 as usize].transform_point3(p))
-                .sum()
-        };
         let mut now = [DVec3::ZERO; 3 * BARK_CHUNK];
         let mut before = [DVec3::ZERO; 3 * BARK_CHUNK];
         for (k, &v) in vertices.iter().enumerate() {
-            now[k] = place(&self.maps_now, v);
-            before[k] = place(&self.maps_previous, v);
+            now[k] = self.bark_skin.vertex(v as usize, &self.maps_now);
+            before[k] = self.bark_skin.vertex(v as usize, &self.maps_previous);
         }
         let first = chunk * BARK_CHUNK;
         let last = (first + BARK_CHUNK).min(self.bark_triangles.len());

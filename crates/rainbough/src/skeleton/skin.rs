@@ -112,10 +112,18 @@ impl Skin {
     /// Deformed positions for the given ring motions ([`ring_motions`]).
     pub fn deform(&self, motions: &[DAffine3], out: &mut Vec<DVec3>) {
         out.clear();
-        out.extend(self.rest.iter().zip(&self.influence).map(|(&p, inf)| {
-            inf.iter()
-                .map(|&(ring, w)| w * motions[ring.0 as usize].transform_point3(p))
-                .sum::<DVec3>()
-        }));
+        out.extend((0..self.rest.len()).map(|v| self.vertex(v, motions)));
+    }
+
+    /// Vertex `v` deformed by the ring motions ([`ring_motions`]): the
+    /// blend of the points its rings' motions carry it to.
+    #[inline]
+    #[must_use]
+    pub fn vertex(&self, v: usize, motions: &[DAffine3]) -> DVec3 {
+        let p = self.rest[v];
+        self.influence[v]
+            .iter()
+            .map(|&(ring, w)| w * motions[ring.0 as usize].transform_point3(p))
+            .sum()
     }
 }
