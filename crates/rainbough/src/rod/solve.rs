@@ -573,7 +573,9 @@ impl Block4 {
         Self(std::array::from_fn(|j| [m[0][j], m[1][j], m[2][j], 0.0]))
     }
 
-    /// `self b`.
+    /// `self b`, each column summed with fused multiply-adds (one
+    /// rounding each: the same bits from the AVX2 build's instructions as
+    /// from the portable build's `fma`).
     #[inline(always)]
     fn product(&self, b: &Self) -> Self {
         let a = &self.0;
@@ -582,26 +584,21 @@ impl Block4 {
             let (x, y, z) = (bj[0], bj[1], bj[2]);
             let mut col = [0.0; 4];
             for r in 0..4 {
-                col[r] = a[0][r] * x;
-            }
-            for r in 0..4 {
-                col[r] += a[1][r] * y;
-            }
-            for r in 0..4 {
-                col[r] += a[2][r] * z;
+                col[r] = a[2][r].mul_add(z, a[1][r].mul_add(y, a[0][r] * x));
             }
             *o = col;
         }
         Self(out)
     }
 
-    /// `self -= a b`.
+    /// `self -= a b`, with fused multiply-adds.
     #[inline(always)]
     fn sub_product(&mut self, a: &Self, b: &Self) {
-        let p = a.product(b);
-        for (c, pc) in self.0.iter_mut().zip(&p.0) {
+        let a = &a.0;
+        for (c, bj) in self.0.iter_mut().zip(&b.0) {
+            let (x, y, z) = (bj[0], bj[1], bj[2]);
             for r in 0..4 {
-                c[r] -= pc[r];
+                c[r] = (-a[2][r]).mul_add(z, (-a[1][r]).mul_add(y, (-a[0][r]).mul_add(x, c[r])));
             }
         }
     }
