@@ -8,7 +8,7 @@
 //! constants derived in [`super::material`].
 
 use crate::param::ParamError;
-use glam::{DQuat, DVec3};
+use glam::{DMat3, DQuat, DVec3};
 use serde::{Deserialize, Serialize};
 
 use super::material::{self, FLEXION_SHARE, SectionStiffness, SegmentSprings};
@@ -303,9 +303,10 @@ impl RodSystem {
             }
             let ring = RingId(self.ring_nodes.len() as u32);
             self.ring_nodes.push(ids);
-            self.ring_rest_frames.push(Frame::from_ring(
-                ids.map(|id| self.positions[id.0 as usize]),
-            ));
+            let rest = Frame::from_ring(ids.map(|id| self.positions[id.0 as usize]));
+            self.ring_rest_frames.push(rest);
+            self.ring_rest_inverse
+                .push(DMat3::from_quat(rest.rotation).transpose());
             self.ring_rod.push(rod_id);
             rings.push(ring);
         }

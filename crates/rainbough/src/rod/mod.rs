@@ -150,8 +150,15 @@ impl Frame {
     /// found with matrices rather than quaternions.
     #[must_use]
     pub fn motion_to_ring(&self, p: [DVec3; 3]) -> DAffine3 {
+        self.motion_to_ring_by(DMat3::from_quat(self.rotation).transpose(), p)
+    }
+
+    /// [`Self::motion_to_ring`] given this frame's rotation matrix,
+    /// transposed.
+    #[inline]
+    fn motion_to_ring_by(&self, inverse: DMat3, p: [DVec3; 3]) -> DAffine3 {
         let (origin, axes) = Self::ring_axes(p);
-        let rotation = axes * DMat3::from_quat(self.rotation).transpose();
+        let rotation = axes * inverse;
         DAffine3::from_mat3_translation(rotation, origin - rotation * self.origin)
     }
 
@@ -346,6 +353,9 @@ pub struct RodSystem {
     // Rings.
     ring_nodes: Vec<[NodeId; 3]>,
     ring_rest_frames: Vec<Frame>,
+    /// Each rest frame's rotation as a matrix, transposed (the rest half
+    /// of [`Frame::motion_to_ring`], found once).
+    ring_rest_inverse: Vec<DMat3>,
     ring_rod: Vec<RodId>,
     // Rods and springs.
     rods: Vec<Rod>,
@@ -389,6 +399,7 @@ impl RodSystem {
             damping_dirty: false,
             ring_nodes: Vec::new(),
             ring_rest_frames: Vec::new(),
+            ring_rest_inverse: Vec::new(),
             ring_rod: Vec::new(),
             rods: Vec::new(),
             springs: SpringSet::default(),
@@ -778,12 +789,35 @@ impl RodSystem {
         out.clear();
         out.extend(self.rods.iter().map(|r| match r.root {
             RodRoot::Clamped => DAffine3::IDENTITY,
-            RodRoot::Ring(ring) => {
-                let rest = self.ring_rest_frames[ring.0 as usize];
-                rest.motion_to_ring(
-                    self.ring_nodes[ring.0 as usize].map(|i| self.positions[i.0 as usize]),
-                )
-            }
+            RodRoot::Ring(ring) => self.ring_motion(ring.0 as usize),
         }));
+    }
+
+    /// The rigid motion of ring `i` from its rest frame to its current
+    /// frame ([`Frame::motion_to_ring`]).
+    #[inline]
+    fn ring_motion(&self, i: usize) -> DAffine3 {
+        self.ring_rest_frames[i].motion_to_ring_by(
+            self.ring_rest_inverse[i],
+            self.ring_nodes[i].map(|n| self.positions[n.0 as usize]),
+        )
+    }
+
+    /// The rigid motion of every ring from its rest frame to its current
+    /// frame, by ring ([`Frame::motion_to_ring`]), into `out`.
+    pub fn ring_motions_into(&self, out: &mut Vec<DAffine3>) {
+        use rayon::prelude::*;
+        out.clear();
+        let rings = self.ring_nodes.len();
+        // A few hundred rings cost less than handing them to the pool.
+        if rings < 1024 {
+            out.extend((0..rings).map(|i| self.ring_motion(i)));
+        } else {
+            (0..rings)
+                .into_par_iter()
+                .with_min_len(512)
+                .map(|i| self.ring_motion(i))
+                .collect_into_vec(out);
+        }
     }
 }

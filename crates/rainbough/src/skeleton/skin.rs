@@ -11,24 +11,9 @@ use crate::rod::{RingId, RodError, RodId, RodSystem};
 /// found with matrices rather than quaternions.
 #[must_use]
 pub fn ring_motions(system: &RodSystem) -> Vec<DAffine3> {
-    use rayon::prelude::*;
-    let motion = |i: usize| {
-        let ring = RingId(i as u32);
-        let rest = system.ring_rest_frame(ring).expect("ring in range");
-        let nodes = system.ring_nodes(ring).expect("ring in range");
-        rest.motion_to_ring(nodes.map(|n| system.positions()[n.0 as usize]))
-    };
-    // A few hundred rings cost less than handing them to the pool.
-    let rings = system.ring_count();
-    if rings < 1024 {
-        (0..rings).map(motion).collect()
-    } else {
-        (0..rings)
-            .into_par_iter()
-            .with_min_len(512)
-            .map(motion)
-            .collect()
-    }
+    let mut out = Vec::new();
+    system.ring_motions_into(&mut out);
+    out
 }
 
 /// Vertices bound to rings.
