@@ -88,26 +88,38 @@ impl SpringSet {
     }
 
     /// The length of every spring at positions `x` and its reciprocal,
-    /// into `out`. A pass of its own, so that the square roots and
-    /// divisions of different springs overlap instead of each waiting for
-    /// the last.
+    /// into `out`. The squared lengths come first, then the square roots
+    /// and reciprocals in a pass of their own over contiguous memory, so
+    /// that they run in vector registers and overlap instead of each
+    /// waiting for the last.
     pub(crate) fn lengths(&self, x: &[DVec3], out: &mut Vec<[f64; 2]>) {
         out.clear();
-        out.extend(self.a.iter().zip(&self.b).map(|(&a, &b)| {
-            let l = (x[b as usize] - x[a as usize]).length();
-            [l, 1.0 / l]
-        }));
+        out.extend(
+            self.a
+                .iter()
+                .zip(&self.b)
+                .map(|(&a, &b)| [(x[b as usize] - x[a as usize]).length_squared(), 0.0]),
+        );
+        for o in out.iter_mut() {
+            let l = o[0].sqrt();
+            *o = [l, 1.0 / l];
+        }
     }
 
     /// [`Self::lengths`], and the largest strain `|l - l0| / l0` met (NaN
     /// if a position is not finite), in one pass.
     pub(crate) fn lengths_and_max_strain(&self, x: &[DVec3], out: &mut Vec<[f64; 2]>) -> f64 {
         self.lengths(x, out);
-        let mut max_strain = 0.0f64;
+        // The largest ratio, compared by cross-multiplication, so that
+        // only the winner is divided.
+        let (mut e_max, mut l0_max) = (0.0f64, 1.0f64);
         for (&[l, _], &l0) in out.iter().zip(&self.rest_length) {
-            max_strain = max_keeping_nan(max_strain, (l - l0).abs() / l0);
+            let e = (l - l0).abs();
+            if e * l0_max > e_max * l0 || e.is_nan() {
+                (e_max, l0_max) = (e, l0);
+            }
         }
-        max_strain
+        e_max / l0_max
     }
 
     /// What spring `s` contributes at positions `x` and velocities `v`,
@@ -121,7 +133,20 @@ impl SpringSet {
         v: &[DVec3],
         [l, inv_l]: [f64; 2],
     ) -> SpringTerms {
-        let (a, b) = (self.a[s] as usize, self.b[s] as usize);
+        self.terms_between(s, self.a[s] as usize, self.b[s] as usize, x, v, [l, inv_l])
+    }
+
+    /// [`Self::terms`], given the spring's ends `a` and `b`.
+    #[inline(always)]
+    pub(crate) fn terms_between(
+        &self,
+        s: usize,
+        a: usize,
+        b: usize,
+        x: &[DVec3],
+        v: &[DVec3],
+        [l, inv_l]: [f64; 2],
+    ) -> SpringTerms {
         let l0 = self.rest_length[s];
         let n = (x[b] - x[a]) * inv_l;
         let stretch = l - l0;

@@ -4,7 +4,7 @@
 use glam::{DMat3, DVec3};
 
 use crate::rod::solve::{BlockLdl, Ranges};
-use crate::rod::springs::{SpringTerms, max_keeping_nan};
+use crate::rod::springs::SpringTerms;
 use crate::rod::{RodError, RodRoot, RodSystem};
 
 /// The sparse system of the implicit steps.
@@ -26,8 +26,8 @@ pub(super) struct Implicit {
     /// Per part of the factorisation ([`BlockLdl::parts`]): the springs
     /// whose free ends are all in it, assembled in parallel; then the
     /// others, after them.
-    part_springs: Vec<Vec<u32>>,
-    other_springs: Vec<u32>,
+    part_springs: Vec<Vec<SpringSlots>>,
+    other_springs: Vec<SpringSlots>,
     /// The ranges of `bx` of the columns in no part.
     separator_slots: Vec<(usize, usize)>,
     /// Forces on the free nodes, by block, N.
@@ -37,6 +37,55 @@ pub(super) struct Implicit {
 }
 
 const NONE: usize = usize::MAX;
+
+/// Where one spring's terms are assembled: its ends, their blocks and
+/// their diagonal slots in `bx`, and its off-diagonal slot (`NO_SLOT`
+/// where an end is fixed), found once so that the assembly reads them in
+/// one record.
+#[derive(Clone, Copy, Debug)]
+struct SpringSlots {
+    spring: u32,
+    a: u32,
+    b: u32,
+    a_block: u32,
+    b_block: u32,
+    a_diag: u32,
+    b_diag: u32,
+    off: u32,
+}
+
+const NO_SLOT: u32 = u32::MAX;
+
+impl SpringSlots {
+    fn new(
+        s: usize,
+        springs: &crate::rod::springs::SpringSet,
+        node_block: &[usize],
+        diag_slot: &[usize],
+        off_slot: Option<usize>,
+    ) -> Self {
+        let index = |i: usize| u32::try_from(i).expect("a rod system of under 2^32 blocks");
+        let (a, b) = (springs.a[s], springs.b[s]);
+        let block = |n: u32| match node_block[n as usize] {
+            NONE => NO_SLOT,
+            k => index(k),
+        };
+        let diag = |n: u32| match node_block[n as usize] {
+            NONE => NO_SLOT,
+            k => index(diag_slot[k]),
+        };
+        Self {
+            spring: index(s),
+            a,
+            b,
+            a_block: block(a),
+            b_block: block(b),
+            a_diag: diag(a),
+            b_diag: diag(b),
+            off: off_slot.map_or(NO_SLOT, index),
+        }
+    }
+}
 
 impl Implicit {
     pub(super) fn new(sys: &RodSystem) -> Self {
@@ -151,8 +200,8 @@ impl Implicit {
         let find = |i: usize, j: usize| -> usize {
             bp[j] + cols[j].binary_search(&i).expect("block in pattern")
         };
-        let diag_slot = (0..nb).map(|j| find(j, j)).collect();
-        let off_slot = (0..sys.springs.len())
+        let diag_slot: Vec<usize> = (0..nb).map(|j| find(j, j)).collect();
+        let off_slot: Vec<Option<usize>> = (0..sys.springs.len())
             .map(|s| {
                 let (a, b) = (
                     node_block[sys.springs.a[s] as usize],
@@ -175,9 +224,10 @@ impl Implicit {
             let part = parts.iter().position(|&(start, end)| {
                 free.clone().count() > 0 && free.clone().all(|&e| (start..end).contains(&e))
             });
+            let slots = SpringSlots::new(s, &sys.springs, &node_block, &diag_slot, off_slot[s]);
             match part {
-                Some(p) => part_springs[p].push(s as u32),
-                None => other_springs.push(s as u32),
+                Some(p) => part_springs[p].push(slots),
+                None => other_springs.push(slots),
             }
         }
         let mut separator_slots: Vec<(usize, usize)> = Vec::new();
@@ -262,7 +312,8 @@ impl RodSystem {
     /// the springs' stiffness blocks and the back springs, and `c f - c K
     /// d` into `sys.rhs`. The springs of each part of the factorisation's
     /// partition are assembled in parallel, then those between parts.
-    /// Returns the largest strain.
+    /// Returns the largest strain at this state, or 0 where the step that
+    /// reached it returned it already.
     pub(super) fn linearise(&mut self, sys: &mut Implicit, c: f64, d: &[DVec3]) -> f64 {
         use rayon::prelude::*;
         // External, gravity, mass damping and back springs on each free
@@ -277,17 +328,18 @@ impl RodSystem {
         let (x, v) = (&self.positions, &self.velocities);
         let springs = &self.springs;
         let mut lengths = std::mem::take(&mut self.scratch_lengths);
-        if !self.lengths_current || lengths.len() != springs.len() {
-            springs.lengths(x, &mut lengths);
-        }
+        // The strain at this state was returned by the step that reached
+        // it, if that step found these lengths.
+        let start_strain = if !self.lengths_current || lengths.len() != springs.len() {
+            springs.lengths_and_max_strain(x, &mut lengths)
+        } else {
+            0.0
+        };
         self.lengths_current = false;
         sys.rhs.fill(DVec3::ZERO);
         let Implicit {
-            node_block,
             bp,
             bx,
-            diag_slot,
-            off_slot,
             part_springs,
             other_springs,
             separator_slots,
@@ -296,17 +348,10 @@ impl RodSystem {
             ldl,
             ..
         } = &mut *sys;
-        let assemble = |list: &[u32], view: &mut Assembly| -> f64 {
-            let mut max_strain = 0.0f64;
-            for &s in list {
-                let s = s as usize;
-                let t = springs.terms(s, x, v, lengths[s]);
-                max_strain = max_keeping_nan(max_strain, t.strain);
-                let (a, b) = (springs.a[s] as usize, springs.b[s] as usize);
-                let (ba, bb) = (node_block[a], node_block[b]);
-                if ba == NONE && bb == NONE {
-                    continue;
-                }
+        let assemble = |list: &[SpringSlots], view: &mut Assembly| {
+            for slots in list {
+                let (s, a, b) = (slots.spring as usize, slots.a as usize, slots.b as usize);
+                let t = springs.terms_between(s, a, b, x, v, lengths[s]);
                 let block = SpringTerms::outer_plus_identity(
                     t.n,
                     c * (c * t.axial + springs.damping[s]),
@@ -315,41 +360,40 @@ impl RodSystem {
                 // -c (K d)_a = c K_e (d_b - d_a) goes to a, minus to b.
                 let dd = d[b] - d[a];
                 let kds = c * (t.n * (t.axial * t.n.dot(dd)) + t.lateral * dd);
-                if ba != NONE {
-                    view.forces[ba - view.start] += t.force;
-                    view.bx[diag_slot[ba] - view.slot] += block;
-                    view.rhs[ba - view.start] += kds;
+                if slots.a_block != NO_SLOT {
+                    let k = slots.a_block as usize - view.start;
+                    view.forces[k] += t.force;
+                    view.bx[slots.a_diag as usize - view.slot] += block;
+                    view.rhs[k] += kds;
                 }
-                if bb != NONE {
-                    view.forces[bb - view.start] -= t.force;
-                    view.bx[diag_slot[bb] - view.slot] += block;
-                    view.rhs[bb - view.start] -= kds;
+                if slots.b_block != NO_SLOT {
+                    let k = slots.b_block as usize - view.start;
+                    view.forces[k] -= t.force;
+                    view.bx[slots.b_diag as usize - view.slot] += block;
+                    view.rhs[k] -= kds;
                 }
-                if let Some(slot) = off_slot[s] {
-                    view.bx[slot - view.slot] -= block;
+                if slots.off != NO_SLOT {
+                    view.bx[slots.off as usize - view.slot] -= block;
                 }
             }
-            max_strain
         };
         let parts = ldl.parts();
         let mut views = split_assembly(parts, bp, &mut bx[..], &mut forces[..], &mut rhs[..]);
-        let mut part_assemble = |(view, list): (&mut Assembly, &Vec<u32>)| {
+        let mut part_assemble = |(view, list): (&mut Assembly, &Vec<SpringSlots>)| {
             view.bx.fill(DMat3::ZERO);
             assemble(list, view)
         };
-        let strains: Vec<f64> = if views.len() > 1 {
+        if views.len() > 1 {
             views
                 .par_iter_mut()
                 .zip(part_springs.par_iter())
-                .map(part_assemble)
-                .collect()
+                .for_each(part_assemble);
         } else {
             views
                 .iter_mut()
                 .zip(part_springs.iter())
-                .map(&mut part_assemble)
-                .collect()
-        };
+                .for_each(&mut part_assemble);
+        }
         drop(views);
         // The springs between parts and the separator's, after all parts,
         // into the separator's columns (zeroed first).
@@ -363,8 +407,7 @@ impl RodSystem {
             forces: &mut forces[..],
             rhs: &mut rhs[..],
         };
-        let others = assemble(other_springs, &mut all);
-        let max_strain = strains.into_iter().fold(others, max_keeping_nan);
+        assemble(other_springs, &mut all);
         self.scratch_lengths = lengths;
         for (blk, &i) in sys.block_node.iter().enumerate() {
             let m = self.masses[i];
@@ -375,7 +418,7 @@ impl RodSystem {
             sys.bx[slot] += DMat3::from_diagonal(DVec3::splat(diag));
             sys.rhs[blk] += c * (sys.forces[blk] - self.back_stiffness[i] * d[i]);
         }
-        max_strain
+        start_strain
     }
 
     /// Factors the assembled matrix and solves for `sys.rhs` in place.
