@@ -471,10 +471,10 @@ fn split_rows<'a>(
     parts.iter().map(|&(s, e)| (s, e, b.take(s, e))).collect()
 }
 
-/// [`factor_row`], compiled for AVX2 where the CPU has it: the same IEEE
-/// operations in the same order (nothing is contracted into fused
-/// multiply-adds), so bit-identical factors; only the vector width
-/// differs.
+/// [`factor_row`], compiled for AVX2 and FMA where the CPU has them: the
+/// same IEEE operations in the same order, its block products fused
+/// multiply-adds in both builds (`f64::mul_add` rounds once wherever it
+/// runs), so bit-identical factors; only the vector width differs.
 #[inline(always)]
 fn factor_row_dispatch(
     shared: &Shared,
