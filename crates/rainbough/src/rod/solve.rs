@@ -520,9 +520,9 @@ fn factor_row(sh: &Shared, part: &mut Part, k: usize) -> Result<(), NotPositiveD
         part.y[i - o] = Block4::ZERO;
         let start = sh.lp[i] - lo;
         let end = start + part.lnz[i - o];
-        for p in start..end {
-            let r = part.li[p];
-            part.y[r - o].sub_product(&part.lx[p], &yi);
+        let y = &mut part.y;
+        for (&r, l) in part.li[start..end].iter().zip(&part.lx[start..end]) {
+            y[r - o].sub_product(l, &yi);
         }
         // L_ki = Y_i^T D_i^-1, and D_k -= L_ki Y_i.
         let l_ki = part.d_inv_t[i - o].product(&yi).transpose();
