@@ -129,8 +129,10 @@ impl CantileverConfig {
             back_spring_ratio: 0.0,
             sim_time: if static_mode { 2.0 } else { 1.0 },
             dt: match integrator {
-                Integrator::BackwardEuler | Integrator::Bdf2 if static_mode => 5e-3,
-                Integrator::BackwardEuler | Integrator::Bdf2 => 2e-4,
+                Integrator::BackwardEuler | Integrator::Bdf2 | Integrator::Ros2 if static_mode => {
+                    5e-3
+                }
+                Integrator::BackwardEuler | Integrator::Bdf2 | Integrator::Ros2 => 2e-4,
                 _ => 1e-3,
             },
             integrator,

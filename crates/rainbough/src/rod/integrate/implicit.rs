@@ -421,6 +421,43 @@ impl RodSystem {
         start_strain
     }
 
+    /// `-c (K d + D e)` into `sys.rhs`, by block, with `K` and `D` the
+    /// stiffness and damping of the last [`Self::linearise`], whose state
+    /// must still be the current one (its spring lengths are still in
+    /// `scratch_lengths`): the springs' blocks and dashpots, the back
+    /// springs and dashpots and the mass damping.
+    pub(super) fn stiffness_rhs(&mut self, sys: &mut Implicit, c: f64, d: &[DVec3], e: &[DVec3]) {
+        let (x, v) = (&self.positions, &self.velocities);
+        let (springs, lengths) = (&self.springs, &self.scratch_lengths);
+        let rhs = &mut sys.rhs;
+        rhs.fill(DVec3::ZERO);
+        for slots in sys.part_springs.iter().flatten().chain(&sys.other_springs) {
+            let (s, a, b) = (slots.spring as usize, slots.a as usize, slots.b as usize);
+            let t = springs.terms_between(s, a, b, x, v, lengths[s]);
+            let (dd, de) = (d[b] - d[a], e[b] - e[a]);
+            let along = t.axial * t.n.dot(dd) + springs.damping[s] * t.n.dot(de);
+            let kds = c * (t.n * along + t.lateral * dd);
+            if slots.a_block != NO_SLOT {
+                rhs[slots.a_block as usize] += kds;
+            }
+            if slots.b_block != NO_SLOT {
+                rhs[slots.b_block as usize] -= kds;
+            }
+        }
+        for (blk, &i) in sys.block_node.iter().enumerate() {
+            let damping = self.masses[i] * self.mass_damping[i] + self.back_damping[i];
+            rhs[blk] -= c * (self.back_stiffness[i] * d[i] + damping * e[i]);
+        }
+    }
+
+    /// Solves for `sys.rhs` in place with the factors of the last
+    /// [`Self::factor_and_solve`].
+    pub(super) fn solve_again(sys: &mut Implicit) {
+        let mut rhs = std::mem::take(&mut sys.rhs);
+        sys.ldl.solve(&mut rhs);
+        sys.rhs = rhs;
+    }
+
     /// Factors the assembled matrix and solves for `sys.rhs` in place.
     pub(super) fn factor_and_solve(&self, sys: &mut Implicit) -> Result<(), RodError> {
         if let Err(e) = sys.ldl.factor(&sys.bp, &sys.bi, &sys.bx) {

@@ -125,7 +125,11 @@ fn a_step_that_overstrains_a_spring_is_taken_again_in_halves() {
     // a step is robust but not accurate; what the refinement buys is a
     // run that goes on.
     let (h, omega) = (1.0 / 240.0, 1500.0);
-    for integrator in [Integrator::BackwardEuler, Integrator::Bdf2] {
+    for integrator in [
+        Integrator::BackwardEuler,
+        Integrator::Bdf2,
+        Integrator::Ros2,
+    ] {
         let mut coarse = spun_leaf(integrator, omega);
         let before = coarse.energy().total();
         let stats = coarse.step(h).unwrap();
@@ -158,9 +162,11 @@ fn a_step_that_overstrains_a_spring_is_taken_again_in_halves() {
 #[test]
 fn a_step_within_the_limit_is_not_refined() {
     // The swinging cantilever at a frame-size step: nothing to refine.
-    let mut sys = swinging(Integrator::Bdf2);
-    for _ in 0..10 {
-        let stats = sys.step(1.0 / 30.0).unwrap();
-        assert_eq!((stats.refined, stats.substeps), (0, 1));
+    for integrator in [Integrator::Bdf2, Integrator::Ros2] {
+        let mut sys = swinging(integrator);
+        for _ in 0..10 {
+            let stats = sys.step(1.0 / 30.0).unwrap();
+            assert_eq!((stats.refined, stats.substeps), (0, 1));
+        }
     }
 }
