@@ -237,9 +237,9 @@ fn bench_table1_json_has_the_documented_shape_and_the_papers_figure() {
     assert!(fps > 0.0);
     let ratio = c["ratio"].as_f64().unwrap();
     assert!((ratio - fps / 13.57).abs() <= 1e-9 * ratio);
-    // 0.2 s of 1/30 s frames under backward Euler at 10 steps a frame.
-    // The scenes' 8 BDF2 steps a frame.
-    assert_eq!(c["rod_substeps_per_frame"], 8.0);
+    // Backward Euler as asked, at the scenes' 4 steps a frame.
+    assert_eq!(c["integrator"], "backward-euler");
+    assert_eq!(c["rod_substeps_per_frame"], 4.0);
 }
 
 #[test]

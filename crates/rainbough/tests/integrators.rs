@@ -1,9 +1,9 @@
 //! The integrators at frame-size steps (SPEC.md section 2, "Time
 //! integration at frame-size steps"): a viewer sees the slow modes, so the
 //! default integrator must keep an 8 Hz cantilever's first frequency within
-//! 2 % and add under 0.01 of damping ratio at the step the scenes use (8
+//! 2 % and add under 0.01 of damping ratio at the step the scenes use (4
 //! steps of a 1/30 s frame), while backward Euler at that step damps it
-//! twenty times more.
+//! fifty times more.
 //!
 //! The cantilever is `bench rod --mode freq --elements 20`: L = 0.30 m, r =
 //! 2.5 mm, E = 1 GPa, 900 kg/m^3, f1 = 8.1925 Hz by Euler-Bernoulli. The
@@ -30,21 +30,45 @@ fn scene_step() -> f64 {
 }
 
 #[test]
-fn bdf2_rings_true_at_the_scenes_step_and_backward_euler_does_not() {
+fn the_default_integrator_rings_true_at_the_scenes_step_and_backward_euler_does_not() {
+    // ROS2 at 4 steps a frame: measured -0.87 % and a damping ratio of
+    // 0.0042; BDF2 at this step gives -5.2 % and 0.021, backward Euler
+    // -5.7 % and 0.20 (docs/rod-model.md).
     let h = scene_step();
+    assert_eq!(Integrator::default(), Integrator::Ros2);
+    let ros2 = free_vibration(Integrator::Ros2, h, 0.0);
     let bdf2 = free_vibration(Integrator::Bdf2, h, 0.0);
     let be = free_vibration(Integrator::BackwardEuler, h, 0.0);
-    let (zb, ze) = (bdf2.damping_ratio.unwrap(), be.damping_ratio.unwrap());
+    let (zr, zb, ze) = (
+        ros2.damping_ratio.unwrap(),
+        bdf2.damping_ratio.unwrap(),
+        be.damping_ratio.unwrap(),
+    );
     eprintln!(
-        "h = {h:.5} s: bdf2 f1 error {:+.2} %, damping {zb:.4}; backward Euler {:+.2} %, {ze:.4}",
+        "h = {h:.5} s: ros2 f1 error {:+.2} %, damping {zr:.4}; bdf2 {:+.2} %, {zb:.4}; backward Euler {:+.2} %, {ze:.4}",
+        ros2.rel_error * 100.0,
         bdf2.rel_error * 100.0,
         be.rel_error * 100.0
     );
+    assert!(ros2.rel_error.abs() <= 0.02, "{ros2:?}");
+    assert!(zr <= 0.01, "{ros2:?}");
+    assert!(bdf2.rel_error.abs() > 0.04, "{bdf2:?}");
+    // Backward Euler's damping ratio is about omega h / 2 = 0.21 here.
+    assert!(ze > 0.1, "{be:?}");
+}
+
+#[test]
+fn bdf2_rings_true_at_eight_steps_a_frame() {
+    // Measured -1.58 % and a damping ratio of 0.0058.
+    let h = 1.0 / 240.0;
+    let bdf2 = free_vibration(Integrator::Bdf2, h, 0.0);
+    let zb = bdf2.damping_ratio.unwrap();
+    eprintln!(
+        "h = {h:.5} s: bdf2 f1 error {:+.2} %, damping {zb:.4}",
+        bdf2.rel_error * 100.0
+    );
     assert!(bdf2.rel_error.abs() <= 0.02, "{bdf2:?}");
     assert!(zb <= 0.01, "{bdf2:?}");
-    // Backward Euler's damping ratio is about omega h / 2 = 0.107 here.
-    assert!(ze > 0.05, "{be:?}");
-    assert_eq!(Integrator::default(), Integrator::Bdf2);
 }
 
 #[test]
@@ -58,25 +82,6 @@ fn bdf2_converges_at_second_order_in_the_step() {
     eprintln!("bdf2 step errors {e1:.3e}, {e2:.3e}, {e3:.3e}: ratios {r1:.2}, {r2:.2}");
     assert!((3.0..5.0).contains(&r1), "{r1}");
     assert!((3.0..5.0).contains(&r2), "{r2}");
-}
-
-#[test]
-fn ros2_rings_true_at_four_steps_a_frame() {
-    // 4 steps of a 1/30 s frame, half BDF2's 8: measured -0.87 % and a
-    // damping ratio of 0.0042, where BDF2 at this step gives -5.2 % and
-    // 0.021 (docs/rod-model.md).
-    let h = 1.0 / 120.0;
-    let ros2 = free_vibration(Integrator::Ros2, h, 0.0);
-    let bdf2 = free_vibration(Integrator::Bdf2, h, 0.0);
-    let (zr, zb) = (ros2.damping_ratio.unwrap(), bdf2.damping_ratio.unwrap());
-    eprintln!(
-        "h = {h:.5} s: ros2 f1 error {:+.2} %, damping {zr:.4}; bdf2 {:+.2} %, {zb:.4}",
-        ros2.rel_error * 100.0,
-        bdf2.rel_error * 100.0
-    );
-    assert!(ros2.rel_error.abs() <= 0.02, "{ros2:?}");
-    assert!(zr <= 0.01, "{ros2:?}");
-    assert!(bdf2.rel_error.abs() > 0.04, "{bdf2:?}");
 }
 
 #[test]

@@ -191,7 +191,7 @@ pub enum RodRoot {
 pub struct RodParams {
     /// Gravitational acceleration, m/s^2 (default: (0, 0, -9.81), z up).
     pub gravity: DVec3,
-    /// Time integrator (default: BDF2, second order and stable at any
+    /// Time integrator (default: ROS2, second order and stable at any
     /// step).
     pub integrator: Integrator,
     /// Back springs `S_sb`: ratio of the frequency `sqrt(k_sb / m)` of each
@@ -220,7 +220,7 @@ impl Default for RodParams {
     fn default() -> Self {
         Self {
             gravity: DVec3::new(0.0, 0.0, -9.81),
-            integrator: Integrator::Bdf2,
+            integrator: Integrator::Ros2,
             back_spring_ratio: 0.0,
             explicit_safety: 0.9,
             auto_substep: true,

@@ -92,7 +92,7 @@ pub enum Preset {
 /// The `physical` preset: what measurement supports (SPEC.md section 9).
 pub const PHYSICAL: ResolvedModel = ResolvedModel {
     preset: Preset::Physical,
-    integrator: Integrator::Bdf2,
+    integrator: Integrator::Ros2,
     back_spring_ratio: 0.0,
     impact: ImpactModel::Physical,
     pressure: PressureModel::Physical,
@@ -176,7 +176,7 @@ impl StartState {
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ModelChoices {
-    /// Rod integrator (physical: bdf2; paper: symplectic-euler,
+    /// Rod integrator (physical: ros2; paper: symplectic-euler,
     /// the explicit Euler of mass-spring animation: the literal forward
     /// Euler, `explicit-euler`, amplifies every undamped oscillation at any
     /// step).
@@ -297,11 +297,12 @@ pub struct SimulationSection {
     pub duration: f64,
     /// Frames per simulated second (default: 30).
     pub frame_rate: f64,
-    /// Rod steps per frame (default: 8; explicit integrators substep
-    /// further as they need). At 30 frames a second, BDF2's 8 steps keep
-    /// an 8 Hz mode's frequency within 1.6 % and add 0.002 of damping
-    /// ratio (docs/rod-model.md); backward Euler damps motions with `omega
-    /// h` near 1 and needs far more steps to let leaves ring.
+    /// Rod steps per frame (default: 4; explicit integrators substep
+    /// further as they need). At 30 frames a second, ROS2's 4 steps keep
+    /// an 8 Hz mode's frequency within 0.9 % and add 0.004 of damping
+    /// ratio (docs/rod-model.md); BDF2 needs 8 steps for 1.6 % and 0.006;
+    /// backward Euler damps motions with `omega h` near 1 and needs far
+    /// more steps to let leaves ring.
     pub steps_per_frame: usize,
     /// Seed of every random choice (default: 1).
     pub seed: u64,
@@ -320,7 +321,7 @@ impl Default for SimulationSection {
         Self {
             duration: 2.0,
             frame_rate: 30.0,
-            steps_per_frame: 8,
+            steps_per_frame: 4,
             seed: 1,
             start: StartState::SagFree,
             gravity: [0.0, 0.0, -9.81],

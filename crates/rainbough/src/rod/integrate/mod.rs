@@ -15,7 +15,7 @@
 //!   damping ratio is about `omega h / 2`, so it rings an 8 Hz cantilever
 //!   with a damping ratio of 0.08 at 300 steps a second and damps it out
 //!   in one period at one step a frame.
-//! - [`Integrator::Bdf2`] (the default): the two-step backward
+//! - [`Integrator::Bdf2`]: the two-step backward
 //!   differentiation formula, `v' = (4 v - v_-) / 3 + c a'`, `x' = (4 x -
 //!   x_-) / 3 + c v'` with `c = 2 h / 3`, linearised as backward Euler is
 //!   (one Newton step, the same sparse LDL^T of `M + c D + c^2 K`). Second
@@ -24,7 +24,7 @@
 //!   frequency to 1.5 % with a numerical damping ratio of 0.002
 //!   (docs/rod-model.md has the table). Its first step, and any step whose
 //!   length differs from the last, is a backward Euler step.
-//! - [`Integrator::Ros2`]: the two-stage Rosenbrock method ROS2 (Verwer,
+//! - [`Integrator::Ros2`] (the default): the two-stage Rosenbrock method ROS2 (Verwer,
 //!   Spee, Blom and Hundsdorfer 1999, SIAM J. Sci. Comput. 20, 1456) with
 //!   `gamma = 1 - 1/sqrt(2)`, applied to the system linearised at the
 //!   step's start: `W k1 = F(y)`, `W k2 = F(y) + h J k1 - 2 k1`, `y' = y +
@@ -71,12 +71,12 @@ pub enum Integrator {
     BackwardEuler,
     /// The two-step backward differentiation formula (BDF2), linearised,
     /// with the same sparse direct solve: second order, L-stable.
-    #[default]
     Bdf2,
     /// The two-stage Rosenbrock method ROS2 (Verwer, Spee, Blom and
     /// Hundsdorfer 1999) with `gamma = 1 - 1/sqrt(2)`: linearly implicit,
     /// second order for any Jacobian, L-stable; one factorisation and two
-    /// solves a step.
+    /// solves a step (the default).
+    #[default]
     Ros2,
 }
 
