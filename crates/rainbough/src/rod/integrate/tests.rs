@@ -116,7 +116,7 @@ fn spun_leaf(integrator: Integrator, omega: f64) -> RodSystem {
 #[test]
 fn a_step_that_overstrains_a_spring_is_taken_again_in_halves() {
     // A plate spun at 1500 rad/s turns through 6 rad in one step of
-    // 1/240 s (the tree's step): one linearised step stretches it
+    // 1/240 s: one linearised step stretches it
     // along the chords, past the 50 % limit. Refined, the step goes
     // through, ends within the limit, and (being implicit) takes
     // energy out rather than putting it in. Measured against 64 plain
