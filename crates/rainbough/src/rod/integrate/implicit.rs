@@ -427,26 +427,47 @@ impl RodSystem {
     /// `scratch_lengths`): the springs' blocks and dashpots, the back
     /// springs and dashpots and the mass damping.
     pub(super) fn stiffness_rhs(&mut self, sys: &mut Implicit, c: f64, d: &[DVec3], e: &[DVec3]) {
+        use rayon::prelude::*;
         let (x, v) = (&self.positions, &self.velocities);
         let (springs, lengths) = (&self.springs, &self.scratch_lengths);
-        let rhs = &mut sys.rhs;
-        rhs.fill(DVec3::ZERO);
-        for slots in sys.part_springs.iter().flatten().chain(&sys.other_springs) {
-            let (s, a, b) = (slots.spring as usize, slots.a as usize, slots.b as usize);
-            let t = springs.terms_between(s, a, b, x, v, lengths[s]);
-            let (dd, de) = (d[b] - d[a], e[b] - e[a]);
-            let along = t.axial * t.n.dot(dd) + springs.damping[s] * t.n.dot(de);
-            let kds = c * (t.n * along + t.lateral * dd);
-            if slots.a_block != NO_SLOT {
-                rhs[slots.a_block as usize] += kds;
+        // The springs of `list` into `rhs`, whose first block is `start`.
+        let add = |list: &[SpringSlots], start: usize, rhs: &mut [DVec3]| {
+            for slots in list {
+                let (s, a, b) = (slots.spring as usize, slots.a as usize, slots.b as usize);
+                let t = springs.terms_between(s, a, b, x, v, lengths[s]);
+                let (dd, de) = (d[b] - d[a], e[b] - e[a]);
+                let along = t.axial * t.n.dot(dd) + springs.damping[s] * t.n.dot(de);
+                let kds = c * (t.n * along + t.lateral * dd);
+                if slots.a_block != NO_SLOT {
+                    rhs[slots.a_block as usize - start] += kds;
+                }
+                if slots.b_block != NO_SLOT {
+                    rhs[slots.b_block as usize - start] -= kds;
+                }
             }
-            if slots.b_block != NO_SLOT {
-                rhs[slots.b_block as usize] -= kds;
+        };
+        sys.rhs.fill(DVec3::ZERO);
+        // Each part's springs in parallel, as in the assembly, then the
+        // others.
+        let parts = sys.ldl.parts();
+        let mut rows = Ranges::new(&mut sys.rhs[..]);
+        let mut views: Vec<(usize, &mut [DVec3])> =
+            parts.iter().map(|&(s, e)| (s, rows.take(s, e))).collect();
+        if views.len() > 1 {
+            views
+                .par_iter_mut()
+                .zip(sys.part_springs.par_iter())
+                .for_each(|((start, rhs), list)| add(list, *start, rhs));
+        } else {
+            for ((start, rhs), list) in views.iter_mut().zip(&sys.part_springs) {
+                add(list, *start, rhs);
             }
         }
+        drop(views);
+        add(&sys.other_springs, 0, &mut sys.rhs);
         for (blk, &i) in sys.block_node.iter().enumerate() {
             let damping = self.masses[i] * self.mass_damping[i] + self.back_damping[i];
-            rhs[blk] -= c * (self.back_stiffness[i] * d[i] + damping * e[i]);
+            sys.rhs[blk] -= c * (self.back_stiffness[i] * d[i] + damping * e[i]);
         }
     }
 
