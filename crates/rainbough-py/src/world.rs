@@ -37,11 +37,13 @@ pub fn thread_pool(threads: Option<usize>) -> PyResult<Option<rayon::ThreadPool>
     }
 }
 
-/// Runs `f` in `pool`, or in the global pool.
+/// Runs `f` on a worker of `pool`, or of the global pool, so that its
+/// parallel loops start there rather than being handed over from the
+/// calling thread one by one.
 pub fn in_pool<T: Send>(pool: Option<&rayon::ThreadPool>, f: impl FnOnce() -> T + Send) -> T {
     match pool {
         Some(p) => p.install(f),
-        None => f(),
+        None => rayon::scope(|_| f()),
     }
 }
 

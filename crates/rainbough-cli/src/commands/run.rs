@@ -20,7 +20,7 @@ use rainbough::run::{RunOptions, RunSummary, RunTimings};
 use rainbough::world::World;
 
 use super::render::{make_video, render_and_video};
-use super::{build_world, load_scene, set_threads};
+use super::{build_world, load_scene, on_pool, set_threads};
 use crate::args::{Cli, Command, RenderArg, ResumeArgs, RunArgs};
 use crate::bad_input;
 use crate::output::{bytes, progress_bar};
@@ -111,7 +111,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
             m.files.len()
         );
     }
-    go(world, folder, args, &origin, None, &stop)
+    on_pool(|| go(world, folder, args, &origin, None, &stop))
 }
 
 pub fn resume(args: &ResumeArgs) -> anyhow::Result<()> {
@@ -181,7 +181,7 @@ pub fn resume(args: &ResumeArgs) -> anyhow::Result<()> {
             checkpoint.world.frame() as f64 * world.frame_dt()
         );
     }
-    go(world, folder, &run_args, &origin, Some(checkpoint), &stop)
+    on_pool(|| go(world, folder, &run_args, &origin, Some(checkpoint), &stop))
 }
 
 /// The frames of a run and what the command makes of them afterwards

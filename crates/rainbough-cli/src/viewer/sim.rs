@@ -274,8 +274,10 @@ impl Sim {
 
     fn step(&mut self) -> Result<(), String> {
         let start = Instant::now();
-        self.world
-            .step_frame()
+        // On a worker of the pool, so that the step's parallel loops start
+        // there (`on_pool`).
+        let world = &mut self.world;
+        crate::commands::on_pool(|| world.step_frame())
             .map_err(|e| format!("{}: t = {:.3} s: {e}", self.origin, self.world.time()))?;
         self.stepping_s += start.elapsed().as_secs_f64();
         self.frames_simulated += 1;

@@ -13,7 +13,7 @@ use serde::Serialize;
 
 use crate::args::{Table1Bench, TreeBench, WindowArgs};
 use crate::bad_input;
-use crate::commands::set_threads;
+use crate::commands::{on_pool, set_threads};
 use crate::output::{set_simulated, simulated_bar};
 
 /// The timing window, the preset, and the worker threads started.
@@ -127,8 +127,10 @@ pub fn table1(args: &Table1Bench) -> anyhow::Result<()> {
         for &res in &args.resolutions {
             for &density in &args.densities {
                 let bar = simulated_bar(to, &format!("{scene} {res} {density}"));
-                let cell = table1_cell(scene, res, density, &options, |t| {
-                    set_simulated(&bar, t);
+                let cell = on_pool(|| {
+                    table1_cell(scene, res, density, &options, |t| {
+                        set_simulated(&bar, t);
+                    })
                 })
                 .with_context(|| {
                     format!("Table 1 cell {scene}, resolution {res}, density {density}")
@@ -196,14 +198,16 @@ pub fn tree(args: &TreeBench) -> anyhow::Result<()> {
     let scene = tree_scene(args.leaves)?;
     let (from, to) = (options.warmup_s, options.warmup_s + options.measure_s);
     let bar = simulated_bar(to, "tree");
-    let r = frame_rate(
-        &scene,
-        "built-in scene tree",
-        args.resolution,
-        args.density,
-        &options,
-        |t| set_simulated(&bar, t),
-    )
+    let r = on_pool(|| {
+        frame_rate(
+            &scene,
+            "built-in scene tree",
+            args.resolution,
+            args.density,
+            &options,
+            |t| set_simulated(&bar, t),
+        )
+    })
     .context("tree benchmark")?;
     bar.finish_and_clear();
     let peak = peak_memory_bytes();
