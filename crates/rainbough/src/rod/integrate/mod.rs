@@ -653,14 +653,13 @@ impl RodSystem {
 }
 
 impl RodSystem {
-    /// One ROS2 step (Verwer et al. 1999), with `W = I - gamma h J` and
-    /// `J` the Jacobian of the first-order system at the current state:
-    /// `W k1 = F(y)`, `W k2 = F(y + h k1) - 2 k1`, `y' = y + h (3 k1 + k2)
-    /// / 2`. With `c = gamma h`, each stage's velocity part solves `(M + c
-    /// D + c^2 K) s = c M r_v - c K (c r_x)` for `s = c k_v` (the one
-    /// factorisation serves both), and `k_x = r_x + s`. The second stage's
-    /// `K` is the first's, as the method requires, and its forces are
-    /// those at the stage state `y + h k1`.
+    /// One ROS2 step (Verwer et al. 1999) on the system linearised at the
+    /// current state, with `W = I - gamma h J` and `J` the Jacobian of the
+    /// first-order system there: `W k1 = F(y)`, `W k2 = F(y) + h J k1 - 2
+    /// k1` (ROS2 proper takes `F(y + h k1)`; see the module docs), `y' = y
+    /// + h (3 k1 + k2) / 2`. With `c = gamma h`, each stage's velocity part
+    /// solves `(M + c D + c^2 K) s = c M r_v - c K (c r_x)` for `s = c k_v`
+    /// (the one factorisation serves both) and `k_x = r_x + s`.
     fn ros2_step(&mut self, h: f64) -> Result<f64, RodError> {
         const GAMMA: f64 = 1.0 - std::f64::consts::FRAC_1_SQRT_2;
         let c = GAMMA * h;
