@@ -142,14 +142,24 @@ fn resumed_run_matches(scene: &Scene, stop_at: u64, tag: &str) {
 
 #[test]
 fn a_resumed_run_ends_with_the_same_bytes() {
-    // The default branch in rain: rods under BDF2 (which carries the step
-    // before), drops in the air, water, tails and wet traces on leaves,
+    // The default branch in rain: rods under ROS2, drops in the air,
+    // water, tails and wet traces on leaves,
     // random gusts. Stopped between two checkpoints (every 7.5 frames at
     // 30 fps): the resume redoes the frames after frame 15.
     let mut scene = builtin("default").unwrap();
     scene.simulation.duration = 1.2;
     scene.rain.gust = 0.5;
     resumed_run_matches(&scene, 19, "default");
+}
+
+#[test]
+fn a_resumed_run_ends_with_the_same_bytes_under_bdf2() {
+    // BDF2 carries the step before in the checkpoint: the resume must
+    // hand it on to the bit.
+    let mut scene = builtin("default").unwrap();
+    scene.simulation.duration = 1.2;
+    scene.model.integrator = Some(rainbough::rod::Integrator::Bdf2);
+    resumed_run_matches(&scene, 19, "bdf2");
 }
 
 #[test]

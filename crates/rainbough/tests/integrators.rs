@@ -87,8 +87,8 @@ fn bdf2_converges_at_second_order_in_the_step() {
 #[test]
 fn ros2_converges_at_second_order_in_the_step() {
     // As for BDF2: the step's own frequency error at h, h / 2 and h / 4
-    // against the time-converged frequency (measured ratios 4.0 and 3.9
-    // at 4, 2 and 1 ms).
+    // against the time-converged frequency (measured ratios 3.8 and 4.0
+    // from 8.33 ms).
     let f0 = free_vibration(Integrator::Ros2, 1e-4, 0.0).value;
     let e = |h: f64| (free_vibration(Integrator::Ros2, h, 0.0).value - f0) / f0;
     let (e1, e2, e3) = (e(1.0 / 120.0), e(1.0 / 240.0), e(1.0 / 480.0));

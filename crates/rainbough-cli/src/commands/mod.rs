@@ -49,18 +49,21 @@ fn build_world(scene: &Scene, origin: &str) -> anyhow::Result<World> {
     Ok(world)
 }
 
-/// Sets the number of worker threads (once, before any parallel work).
+/// Starts the worker threads (once, before any parallel work): `threads`
+/// of them, or one per core. They get the main thread's usual stack of
+/// 8 MiB, since whole commands run on them ([`on_pool`]).
 fn set_threads(threads: Option<usize>) -> anyhow::Result<()> {
-    let Some(n) = threads else {
-        return Ok(());
-    };
-    if n == 0 {
+    if threads == Some(0) {
         return Err(bad_input("--threads 0: give at least one thread"));
     }
     rayon::ThreadPoolBuilder::new()
-        .num_threads(n)
+        .num_threads(threads.unwrap_or(0))
+        .stack_size(8 << 20)
         .build_global()
-        .with_context(|| format!("cannot start {n} threads"))
+        .with_context(|| match threads {
+            Some(n) => format!("cannot start {n} threads"),
+            None => "cannot start the worker threads".to_string(),
+        })
 }
 
 /// Runs `f` on a worker thread of the global pool ([`set_threads`]), so

@@ -297,8 +297,9 @@ pub struct SimulationSection {
     pub duration: f64,
     /// Frames per simulated second (default: 30).
     pub frame_rate: f64,
-    /// Rod steps per frame (default: 4; explicit integrators substep
-    /// further as they need). At 30 frames a second, ROS2's 4 steps keep
+    /// Steps per frame of the whole simulation: rods, rain, water
+    /// (default: 4; explicit integrators substep the rods further as they
+    /// need). At 30 frames a second, ROS2's 4 steps keep
     /// an 8 Hz mode's frequency within 0.9 % and add 0.004 of damping
     /// ratio (docs/rod-model.md); BDF2 needs 8 steps for 1.6 % and 0.006;
     /// backward Euler damps motions with `omega h` near 1 and needs far

@@ -88,6 +88,14 @@ impl SpringSlots {
 }
 
 impl Implicit {
+    /// Solves for `rhs` in place with the factors of the last
+    /// [`RodSystem::factor_and_solve`].
+    pub(super) fn solve_again(&mut self) {
+        let mut rhs = std::mem::take(&mut self.rhs);
+        self.ldl.solve(&mut rhs);
+        self.rhs = rhs;
+    }
+
     pub(super) fn new(sys: &RodSystem) -> Self {
         // Elimination order: rods children-first, each from tip to root.
         let nrods = sys.rods.len();
@@ -426,7 +434,7 @@ impl RodSystem {
     /// must still be the current one (its spring lengths are still in
     /// `scratch_lengths`): the springs' blocks and dashpots, the back
     /// springs and dashpots and the mass damping.
-    pub(super) fn stiffness_rhs(&mut self, sys: &mut Implicit, c: f64, d: &[DVec3], e: &[DVec3]) {
+    pub(super) fn stiffness_rhs(&self, sys: &mut Implicit, c: f64, d: &[DVec3], e: &[DVec3]) {
         use rayon::prelude::*;
         let (x, v) = (&self.positions, &self.velocities);
         let (springs, lengths) = (&self.springs, &self.scratch_lengths);
@@ -451,8 +459,10 @@ impl RodSystem {
         // others.
         let parts = sys.ldl.parts();
         let mut rows = Ranges::new(&mut sys.rhs[..]);
-        let mut views: Vec<(usize, &mut [DVec3])> =
-            parts.iter().map(|&(s, e)| (s, rows.take(s, e))).collect();
+        let mut views: Vec<(usize, &mut [DVec3])> = parts
+            .iter()
+            .map(|&(from, to)| (from, rows.take(from, to)))
+            .collect();
         if views.len() > 1 {
             views
                 .par_iter_mut()
@@ -471,14 +481,6 @@ impl RodSystem {
         }
     }
 
-    /// Solves for `sys.rhs` in place with the factors of the last
-    /// [`Self::factor_and_solve`].
-    pub(super) fn solve_again(sys: &mut Implicit) {
-        let mut rhs = std::mem::take(&mut sys.rhs);
-        sys.ldl.solve(&mut rhs);
-        sys.rhs = rhs;
-    }
-
     /// Factors the assembled matrix and solves for `sys.rhs` in place.
     pub(super) fn factor_and_solve(&self, sys: &mut Implicit) -> Result<(), RodError> {
         if let Err(e) = sys.ldl.factor(&sys.bp, &sys.bi, &sys.bx) {
@@ -490,9 +492,7 @@ impl RodSystem {
                 ),
             });
         }
-        let mut rhs = std::mem::take(&mut sys.rhs);
-        sys.ldl.solve(&mut rhs);
-        sys.rhs = rhs;
+        sys.solve_again();
         Ok(())
     }
 }

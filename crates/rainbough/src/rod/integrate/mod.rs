@@ -21,7 +21,7 @@
 //!   (one Newton step, the same sparse LDL^T of `M + c D + c^2 K`). Second
 //!   order and L-stable: the stiff ring and axial modes die within a step
 //!   or two, while an 8 Hz cantilever at 240 steps a second keeps its
-//!   frequency to 1.5 % with a numerical damping ratio of 0.002
+//!   frequency to 1.6 % with a numerical damping ratio of 0.006
 //!   (docs/rod-model.md has the table). Its first step, and any step whose
 //!   length differs from the last, is a backward Euler step.
 //! - [`Integrator::Ros2`] (the default): the two-stage Rosenbrock method ROS2 (Verwer,
@@ -30,7 +30,10 @@
 //!   step's start: `W k1 = F(y)`, `W k2 = F(y) + h J k1 - 2 k1`, `y' = y +
 //!   h (3 k1 + k2) / 2`, `W = I - gamma h J`. One factorisation of the
 //!   same `M + c D + c^2 K` (`c = gamma h`) serves both stages. Second
-//!   order and L-stable, one step (no history), and with a much smaller
+//!   order where the Jacobian is exact (as for BDF2, the parts it leaves
+//!   out, the compressed springs' geometric stiffness and the dashpots'
+//!   turning, are first order) and L-stable, one step (no history), and
+//!   with a much smaller
 //!   error constant than BDF2: an 8 Hz cantilever keeps its frequency to
 //!   0.9 % at 4 steps a frame, where BDF2 needs 8 for 1.6 %. The second
 //!   stage's forces are linearised (`F(y + h k1)` as `F(y) + h J k1`)
@@ -73,9 +76,9 @@ pub enum Integrator {
     /// with the same sparse direct solve: second order, L-stable.
     Bdf2,
     /// The two-stage Rosenbrock method ROS2 (Verwer, Spee, Blom and
-    /// Hundsdorfer 1999) with `gamma = 1 - 1/sqrt(2)`: linearly implicit,
-    /// second order for any Jacobian, L-stable; one factorisation and two
-    /// solves a step (the default).
+    /// Hundsdorfer 1999) with `gamma = 1 - 1/sqrt(2)`, on the system
+    /// linearised at the step's start: second order, L-stable; one
+    /// factorisation and two solves a step (the default).
     #[default]
     Ros2,
 }
@@ -336,7 +339,7 @@ impl RodSystem {
                     reason: format!(
                         "{} would need {needed:.0} substeps of {limit:.3e} s for a step of {dt:.3e} s \
                          (limit {}); this rod system is too stiff or too damped for an explicit \
-                         integrator: use backward-euler, or mass damping (model.damping = \"mass\" in a scene)",
+                         integrator: use ros2, or mass damping (model.damping = \"mass\" in a scene)",
                         integrator.name(),
                         self.params.max_substeps
                     ),
@@ -462,9 +465,9 @@ impl RodSystem {
     fn remedy(&self) -> &'static str {
         match self.params.integrator {
             Integrator::ExplicitEuler => {
-                "explicit-euler amplifies undamped oscillations at any step: use symplectic-euler or backward-euler"
+                "explicit-euler amplifies undamped oscillations at any step: use symplectic-euler or ros2"
             }
-            Integrator::SymplecticEuler => "use backward-euler, or a smaller step",
+            Integrator::SymplecticEuler => "use ros2, or a smaller step",
             Integrator::BackwardEuler | Integrator::Bdf2 | Integrator::Ros2 => {
                 "implicit integrators are stable at any step, so the loads drove it there: check forces, impulses \
                  and materials, or take smaller steps"
@@ -700,7 +703,7 @@ impl RodSystem {
         for (blk, &i) in sys.block_node.iter().enumerate() {
             sys.rhs[blk] -= (c * self.masses[i]) * k1_v[i];
         }
-        Self::solve_again(&mut sys);
+        sys.solve_again();
         for (blk, &i) in sys.block_node.iter().enumerate() {
             let s2 = sys.rhs[blk];
             let k2_v = inv_c * s2;
