@@ -71,32 +71,34 @@ fn bdf2_rings_true_at_eight_steps_a_frame() {
     assert!(zb <= 0.01, "{bdf2:?}");
 }
 
-#[test]
-fn bdf2_converges_at_second_order_in_the_step() {
-    // The time-converged frequency of the 20-prism rod, then the error of
-    // the step alone at h and h / 2: halving the step quarters it.
-    let f0 = free_vibration(Integrator::Bdf2, 1e-4, 0.0).value;
-    let e = |h: f64| (free_vibration(Integrator::Bdf2, h, 0.0).value - f0) / f0;
+/// The time-converged frequency of the 20-prism rod under `integrator`,
+/// after checking that the error of the step alone at h = 1/120 s, h / 2
+/// and h / 4 falls by four at each halving (second order).
+fn converges_at_second_order(integrator: Integrator) -> f64 {
+    let f0 = free_vibration(integrator, 1e-4, 0.0).value;
+    let e = |h: f64| (free_vibration(integrator, h, 0.0).value - f0) / f0;
     let (e1, e2, e3) = (e(1.0 / 120.0), e(1.0 / 240.0), e(1.0 / 480.0));
     let (r1, r2) = (e1 / e2, e2 / e3);
-    eprintln!("bdf2 step errors {e1:.3e}, {e2:.3e}, {e3:.3e}: ratios {r1:.2}, {r2:.2}");
+    eprintln!(
+        "{} step errors {e1:.3e}, {e2:.3e}, {e3:.3e}: ratios {r1:.2}, {r2:.2}",
+        integrator.name()
+    );
     assert!((3.0..5.0).contains(&r1), "{r1}");
     assert!((3.0..5.0).contains(&r2), "{r2}");
+    f0
+}
+
+#[test]
+fn bdf2_converges_at_second_order_in_the_step() {
+    // Measured ratios 3.5 and 3.8.
+    converges_at_second_order(Integrator::Bdf2);
 }
 
 #[test]
 fn ros2_converges_at_second_order_in_the_step() {
-    // As for BDF2: the step's own frequency error at h, h / 2 and h / 4
-    // against the time-converged frequency (measured ratios 3.8 and 4.0
-    // from 8.33 ms).
-    let f0 = free_vibration(Integrator::Ros2, 1e-4, 0.0).value;
-    let e = |h: f64| (free_vibration(Integrator::Ros2, h, 0.0).value - f0) / f0;
-    let (e1, e2, e3) = (e(1.0 / 120.0), e(1.0 / 240.0), e(1.0 / 480.0));
-    let (r1, r2) = (e1 / e2, e2 / e3);
-    eprintln!("ros2 step errors {e1:.3e}, {e2:.3e}, {e3:.3e}: ratios {r1:.2}, {r2:.2}");
-    assert!((3.0..5.0).contains(&r1), "{r1}");
-    assert!((3.0..5.0).contains(&r2), "{r2}");
-    // The time-converged frequencies of the two schemes agree.
+    // Measured ratios 3.8 and 4.0; and the time-converged frequencies of
+    // the two schemes agree.
+    let f0 = converges_at_second_order(Integrator::Ros2);
     let g0 = free_vibration(Integrator::Bdf2, 1e-4, 0.0).value;
     assert!((f0 - g0).abs() < 1e-3 * f0, "{f0} against {g0}");
 }
