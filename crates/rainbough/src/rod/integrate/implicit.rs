@@ -228,10 +228,14 @@ impl Implicit {
                 node_block[sys.springs.a[s] as usize],
                 node_block[sys.springs.b[s] as usize],
             ];
+            // A spring between two fixed nodes adds nothing to the system.
+            if ends == [NONE, NONE] {
+                continue;
+            }
             let free = ends.iter().filter(|&&e| e != NONE);
-            let part = parts.iter().position(|&(start, end)| {
-                free.clone().count() > 0 && free.clone().all(|&e| (start..end).contains(&e))
-            });
+            let part = parts
+                .iter()
+                .position(|&(start, end)| free.clone().all(|&e| (start..end).contains(&e)));
             let slots = SpringSlots::new(s, &sys.springs, &node_block, &diag_slot, off_slot[s]);
             match part {
                 Some(p) => part_springs[p].push(slots),
