@@ -160,3 +160,53 @@ fn an_off_axis_impact_twists_the_leaf_more_the_farther_from_the_midrib() {
         last = ratio;
     }
 }
+
+/// The frequency of a leaf's flapping after a downward poke at its centre,
+/// on a petiole of `points` skeleton points, from the upward zero
+/// crossings of its centre's height over 1 s at 0.2 ms steps (ROS2: its
+/// own error there is below 0.01 %).
+fn flapping_hz(points: usize) -> f64 {
+    let mut scene = builtin("single-leaf").unwrap();
+    scene.rain.enabled = false;
+    scene.branch.petioles.points = points;
+    let mut w = World::build(&scene, "single-leaf").unwrap();
+    let rest = w.leaves[LeafId(0)].frame(&w.rods).origin;
+    w.poke(0, DVec3::new(0.0, 0.0, -1e-5)).unwrap();
+    let dt = 2e-4;
+    let (mut t, mut prev) = (0.0, 0.0f64);
+    let mut crossings = Vec::new();
+    while t < 1.0 {
+        w.rods.step(dt).unwrap();
+        t += dt;
+        let z = w.leaves[LeafId(0)].frame(&w.rods).origin.z - rest.z;
+        if prev < 0.0 && z >= 0.0 {
+            crossings.push(t - dt * z / (z - prev));
+        }
+        prev = z;
+    }
+    (crossings.len() - 1) as f64 / (crossings[crossings.len() - 1] - crossings[0])
+}
+
+/// A petiole's `points` set its resolution, not its shape, so the leaf's
+/// flapping converges as they grow: a convergence study against the
+/// finest petiole here (32 points). Measured when this was written:
+/// 4.71, 5.06, 5.28, 5.39 and 5.33 Hz at 4, 6, 8, 16 and 32 points. (Before, each point turned the petiole down by a further
+/// 0.08 rad, and a 24-point petiole hung straight down.)
+#[test]
+fn a_leaf_rings_at_a_frequency_that_converges_with_its_petioles_points() {
+    let f: Vec<f64> = [4, 6, 8, 16, 32].iter().map(|&p| flapping_hz(p)).collect();
+    eprintln!("flapping at 4, 6, 8, 16, 32 points: {f:.3?} Hz");
+    let error = |i: usize| f[i] / f[4] - 1.0;
+    // Coarse petioles are too soft: their short first segment beside long
+    // ones (docs/rod-model.md, "Petiole resolution").
+    assert!(
+        error(0) < -0.05 && error(0) > -0.2,
+        "4 points: {:+.3}",
+        error(0)
+    );
+    assert!(error(1).abs() < 0.08, "6 points: {:+.3}", error(1));
+    assert!(error(2).abs() < 0.02, "8 points: {:+.3}", error(2));
+    assert!(error(3).abs() < 0.02, "16 points: {:+.3}", error(3));
+    // Converging: each refinement closer than the one before.
+    assert!(error(2).abs() < error(1).abs() && error(1).abs() < error(0).abs());
+}

@@ -241,8 +241,13 @@ pub struct PetiolePlacement {
     /// degrees (default: 137.5, the golden angle).
     pub phyllotaxis_deg: f64,
     /// Skeleton points along a petiole, the one on the branch axis
-    /// included (default: 6).
+    /// included (default: 6). They sample the same curve at any count, so
+    /// the count sets only the resolution.
     pub points: usize,
+    /// How far a petiole's direction turns downward from its base to its
+    /// tip, degrees (default: 18): it bends at a constant rate along its
+    /// length.
+    pub droop_deg: f64,
     /// Share of the root rod, from its base, that carries no petioles
     /// (default: 0.33).
     pub bare_base: f64,
@@ -256,6 +261,7 @@ impl Default for PetiolePlacement {
             angle_deg: 55.0,
             phyllotaxis_deg: 137.5,
             points: 6,
+            droop_deg: 18.0,
             bare_base: 0.33,
         }
     }
@@ -276,6 +282,7 @@ impl PetiolePlacement {
         for (field, v) in [
             ("angle_deg", self.angle_deg),
             ("phyllotaxis_deg", self.phyllotaxis_deg),
+            ("droop_deg", self.droop_deg),
         ] {
             check(field, v, v.abs() <= 360.0, "an angle within +-360")?;
         }
@@ -285,7 +292,10 @@ impl PetiolePlacement {
     /// Adds `count` petiole rods to `skeleton`, spread evenly over its
     /// points (all rods but the bare base of the root), turning by the
     /// phyllotaxis angle. Each starts on the branch axis; its first segment
-    /// reaches the bark surface. Returns their rod indices.
+    /// reaches the bark surface, and the rest are `points - 2` equal chords
+    /// of an arc of [`Self::length`] that turns down by
+    /// [`Self::droop_deg`], so the shape is the same at any `points`.
+    /// Returns their rod indices.
     pub fn place(
         &self,
         skeleton: &mut Skeleton,
@@ -322,17 +332,28 @@ impl PetiolePlacement {
             let angle = self.angle_deg.to_radians() + (rng.random::<f64>() - 0.5) * 0.1;
             let d = (t * angle.cos() + outward * angle.sin()).normalize();
             let base = pts[k];
-            let step = self.length / (self.points - 2) as f64;
-            let surface = (skeleton.rods[r].radii[k] * 1.05).max(0.5 * step);
+            // Just outside the bark (never shorter than the petiole is
+            // thick), then `points - 2` equal chords of an arc of `length`
+            // turning down by `droop_deg`: chord `j` points along the arc at
+            // its middle and is as long as the chord of its piece.
+            let surface = (skeleton.rods[r].radii[k] * 1.05).max(2.0 * self.radius);
             let mut points = vec![base, base + d * surface];
-            let mut dir = d;
-            for _ in 2..self.points {
-                // Petioles droop a little toward their tip.
-                let side = dir.cross(DVec3::Z);
-                if side.length() > 1e-9 {
-                    dir = (DQuat::from_axis_angle(side.normalize(), -0.08) * dir).normalize();
-                }
-                let p = *points.last().expect("non-empty") + dir * step;
+            let m = self.points - 2;
+            let piece = self.length / m as f64;
+            let turn = self.droop_deg.to_radians() / m as f64;
+            let chord = if turn.abs() > 1e-12 {
+                piece * (0.5 * turn).sin() / (0.5 * turn)
+            } else {
+                piece
+            };
+            let side = d.cross(DVec3::Z);
+            for j in 0..m {
+                let dir = if side.length() > 1e-9 {
+                    DQuat::from_axis_angle(side.normalize(), -turn * (j as f64 + 0.5)) * d
+                } else {
+                    d
+                };
+                let p = *points.last().expect("non-empty") + dir * chord;
                 points.push(p);
             }
             let radii = taper(&points, self.radius, self.radius * 0.7);
@@ -453,4 +474,47 @@ pub fn tube_mesh(
     }
     let skin = Skin::from_influences(mesh.positions.clone(), influence);
     Ok((mesh, skin))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The petioles of `points` points on the default branch.
+    fn petioles(points: usize) -> Vec<SkeletonRod> {
+        let mut skeleton = ProceduralBranch::default().grow(DVec3::ZERO, 3).unwrap();
+        let placement = PetiolePlacement {
+            points,
+            ..PetiolePlacement::default()
+        };
+        let ids = placement.place(&mut skeleton, 5, 3).unwrap();
+        ids.iter().map(|&i| skeleton.rods[i].clone()).collect()
+    }
+
+    #[test]
+    fn a_petioles_shape_does_not_depend_on_its_points() {
+        let (coarse, fine) = (petioles(4), petioles(24));
+        let p = PetiolePlacement::default();
+        for (c, f) in coarse.iter().zip(&fine) {
+            // Same base, same bark point and the same tip: the chords end on
+            // the same arc, so the tip agrees to rounding.
+            assert_eq!(c.points[0], f.points[0]);
+            assert!(c.points[1].distance(f.points[1]) < 1e-12);
+            let (ct, ft) = (c.points[3], f.points[23]);
+            assert!(ct.distance(ft) < 1e-12 * p.length.max(1.0), "{ct} vs {ft}");
+            // Its turn is the droop: the arc's end tangent is `droop_deg`
+            // below its start (the chords' directions fall short of it by
+            // half a chord's turn).
+            let start = (f.points[2] - f.points[1]).normalize();
+            let end = (f.points[23] - f.points[22]).normalize();
+            let turned = start.angle_between(end).to_degrees();
+            let expected = p.droop_deg * 21.0 / 22.0;
+            assert!((turned - expected).abs() < 1e-9, "{turned} vs {expected}");
+            assert!(end.z < start.z, "the arc turns down");
+            // Its arc length is the petiole's length, to the chords'
+            // shortfall (second order in the turn per chord).
+            let arc: f64 = f.points[1..].windows(2).map(|w| w[0].distance(w[1])).sum();
+            assert!((arc / p.length - 1.0).abs() < 1e-3, "{arc}");
+        }
+    }
 }
