@@ -292,3 +292,78 @@ fn a_carried_mass_lowers_the_reference_frequency_as_rayleigh_says() {
         .to_string();
     assert!(err.contains("before the first step"), "{err}");
 }
+
+/// A petiole-like child on a stiff parent: its first segment runs from the
+/// parent's axis to its bark, inside the wood, so the child bends as a
+/// cantilever clamped at the bark. Against `F Lo^3 / (3 E I)` with `Lo`
+/// the length outside, at 2 to 16 segments outside; the child leaves at
+/// right angles, as far from its parent's ring plane as a child can.
+/// Measured when this was written: +2.7 %, +1.0 %, +1.7 % and +1.8 % at
+/// 2, 4, 8 and 16 segments (+1.9 % at 32). What stays above beam theory is
+/// the shear that Euler-Bernoulli leaves out (G is E / 30 here) and the
+/// parent's own compliance. Before the embedded segment was made stiff, the
+/// child bent as a cantilever clamped at the parent's axis.
+#[test]
+fn a_child_embedded_in_its_parent_bends_as_if_clamped_at_the_bark() {
+    let (r_parent, r_child, outside): (f64, f64, f64) = (3e-3, 0.8e-3, 0.035);
+    let child = RodMaterial {
+        youngs_modulus: 0.3e9,
+        poisson_ratio: 0.3,
+        shear_modulus: Some(0.01e9),
+        density: 1000.0,
+        damping_ratio: 0.5,
+        damping_model: Some(DampingModel::Mass),
+    };
+    // Stiff in bending and twisting alike.
+    let parent = RodMaterial {
+        youngs_modulus: 0.3e12,
+        shear_modulus: None,
+        ..child.clone()
+    };
+    let ei = child.youngs_modulus * PI * r_child.powi(4) / 4.0;
+    let f = 1e-5;
+    let expected = f * outside.powi(3) / (3.0 * ei);
+    for m in [2usize, 4, 8, 16] {
+        let params = RodParams {
+            gravity: DVec3::ZERO,
+            integrator: Integrator::BackwardEuler,
+            ..RodParams::default()
+        };
+        let mut sys = RodSystem::new(params).unwrap();
+        let base = sys
+            .add_rod(RodSpec::straight(
+                DVec3::ZERO,
+                DVec3::X * 0.03,
+                3,
+                r_parent,
+                parent.clone(),
+            ))
+            .unwrap();
+        let ring = sys.rod(base).unwrap().rings[2];
+        let axis = sys.ring_rest_frame(ring).unwrap().origin;
+        let stub = 1.05 * r_parent;
+        let mut points = vec![axis, axis + DVec3::Y * stub];
+        for j in 1..=m {
+            points.push(axis + DVec3::Y * (stub + outside * j as f64 / m as f64));
+        }
+        let spec = RodSpec {
+            radii: vec![r_child; points.len()],
+            skeleton: points,
+            material: child.clone(),
+            root: rainbough::rod::RodRoot::Clamped,
+            springs: None,
+        }
+        .attached_to(ring);
+        let id = sys.add_rod(spec).unwrap();
+        let tip = *sys.rod(id).unwrap().rings.last().unwrap();
+        let rest = sys.ring_rest_frame(tip).unwrap().origin;
+        for _ in 0..3000 {
+            sys.apply_ring_force(tip, DVec3::new(0.0, 0.0, -f)).unwrap();
+            sys.step(2e-3).unwrap();
+        }
+        let w = rest.z - sys.ring_frame(tip).unwrap().origin.z;
+        let error = w / expected - 1.0;
+        eprintln!("{m} segments outside: {w:.5e} m against {expected:.5e} ({error:+.4})");
+        assert!(error.abs() < 0.03, "{m} segments: {error:+.4}");
+    }
+}

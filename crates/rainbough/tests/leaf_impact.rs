@@ -190,23 +190,22 @@ fn flapping_hz(points: usize) -> f64 {
 /// A petiole's `points` set its resolution, not its shape, so the leaf's
 /// flapping converges as they grow: a convergence study against the
 /// finest petiole here (32 points). Measured when this was written:
-/// 4.71, 5.06, 5.28, 5.39 and 5.33 Hz at 4, 6, 8, 16 and 32 points. (Before, each point turned the petiole down by a further
-/// 0.08 rad, and a 24-point petiole hung straight down.)
+/// 5.386, 5.421, 5.439, 5.449 and 5.458 Hz at 4, 6, 8, 16 and 32 points.
+/// Before petiole shapes stopped depending on their points (each point
+/// turned the petiole down a further 0.08 rad) and their first segment,
+/// inside the branch, was made the stiff wood it is, 4 points were 12 %
+/// slow and 24 hung straight down.
 #[test]
 fn a_leaf_rings_at_a_frequency_that_converges_with_its_petioles_points() {
     let f: Vec<f64> = [4, 6, 8, 16, 32].iter().map(|&p| flapping_hz(p)).collect();
     eprintln!("flapping at 4, 6, 8, 16, 32 points: {f:.3?} Hz");
     let error = |i: usize| f[i] / f[4] - 1.0;
-    // Coarse petioles are too soft: their short first segment beside long
-    // ones (docs/rod-model.md, "Petiole resolution").
-    assert!(
-        error(0) < -0.05 && error(0) > -0.2,
-        "4 points: {:+.3}",
-        error(0)
-    );
-    assert!(error(1).abs() < 0.08, "6 points: {:+.3}", error(1));
-    assert!(error(2).abs() < 0.02, "8 points: {:+.3}", error(2));
-    assert!(error(3).abs() < 0.02, "16 points: {:+.3}", error(3));
+    assert!(error(0).abs() < 0.03, "4 points: {:+.4}", error(0));
+    for (i, points) in [(1, 6), (2, 8), (3, 16)] {
+        assert!(error(i).abs() < 0.01, "{points} points: {:+.4}", error(i));
+    }
     // Converging: each refinement closer than the one before.
-    assert!(error(2).abs() < error(1).abs() && error(1).abs() < error(0).abs());
+    for i in 0..3 {
+        assert!(error(i + 1).abs() < error(i).abs(), "{f:?}");
+    }
 }

@@ -25,6 +25,16 @@ const MIN_SEGMENT_PER_RADIUS: f64 = 1e-3;
 /// the parent ring from that ring's centre.
 const ATTACH_REACH: f64 = 3.0;
 
+/// A child's first segment that ends within this many of its parent's
+/// radii from the parent's axis lies inside the parent's wood (a petiole
+/// from the branch axis to the bark ends at 1.05).
+const EMBEDDED_REACH: f64 = 1.1;
+
+/// How much stiffer an embedded first segment is than the child's own
+/// section: enough that it adds about 1 % of a petiole's compliance, not
+/// so much that it sets the system's stiffest springs by far.
+const EMBEDDED_STIFFENING: f64 = 30.0;
+
 /// Raw spring constants: the expert override of the calibration.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -218,11 +228,30 @@ impl RodSystem {
                 None => material::node_radius_squared(section[j], seg_len[j]),
             })
             .collect();
+        // A child whose first segment ends inside its parent's bark (a
+        // petiole's first segment, from the branch axis out) is embedded
+        // there: that segment is the parent's wood, far stiffer than the
+        // child, and is made EMBEDDED_STIFFENING times stiffer. The ring
+        // at the bark then takes the node radius of the segment outside,
+        // so the first free prism joins equal rings: a short segment
+        // beside long ones, between rings of different radii, makes a rod
+        // too soft.
+        let embedded = match spec.root {
+            RodRoot::Ring(parent) if n >= 3 => {
+                let radius = self.ring_radius(parent)?;
+                seg_len[0] <= EMBEDDED_REACH * radius
+            }
+            _ => false,
+        };
         let ring_q: Vec<f64> = (0..n)
             .map(|i| {
                 let lo = seg_q[i.saturating_sub(1)];
                 let hi = seg_q[i.min(n - 2)];
-                0.5 * (lo + hi)
+                if embedded && i == 1 {
+                    hi
+                } else {
+                    0.5 * (lo + hi)
+                }
             })
             .collect();
 
@@ -338,12 +367,22 @@ impl RodSystem {
             .map(|j| {
                 let q = (ring_q[j] * ring_q[j + 1]).sqrt();
                 let rigid = u8::from(j == 0 && matches!(spec.root, RodRoot::Clamped));
-                material::segment_springs(section[j], seg_len[j], q, rigid)
+                let target = if embedded && j == 0 {
+                    section[0].scaled(EMBEDDED_STIFFENING)
+                } else {
+                    section[j]
+                };
+                material::segment_springs(target, seg_len[j], q, rigid)
             })
             .collect();
+        // No flexion springs from an embedded child's root ring: they
+        // would reach from the parent's wide ring across the embedded
+        // segment and stiffen the first free prism as the calibration does
+        // not know.
         let flexion: Vec<f64> = (0..n.saturating_sub(2))
             .map(|i| match spec.springs {
                 Some(raw) => raw.flexion,
+                None if embedded && i == 0 => 0.0,
                 None => {
                     FLEXION_SHARE * segments[i].axial_type.min(segments[i + 1].axial_type) / 4.0
                 }
@@ -487,6 +526,24 @@ impl RodSystem {
         self.damping_dirty = true;
         self.cache = super::integrate::Cache::default();
         Ok(ids)
+    }
+
+    /// The skeleton radius of the rod at `ring`, m.
+    fn ring_radius(&self, ring: RingId) -> Result<f64, RodError> {
+        let rod = self
+            .ring_rod
+            .get(ring.0 as usize)
+            .map(|r| &self.rods[r.0 as usize])
+            .ok_or(RodError::NoSuch {
+                kind: "ring",
+                index: ring.0,
+            })?;
+        let at = rod
+            .rings
+            .iter()
+            .position(|&r| r == ring)
+            .expect("a ring is one of its rod's rings");
+        Ok(rod.radii[at])
     }
 
     fn push_spring(&mut self, a: NodeId, b: NodeId, stiffness: f64, kind: SpringKind) {

@@ -241,6 +241,15 @@ impl SectionStiffness {
             torsion: material.shear_modulus() * 2.0 * i,
         }
     }
+    /// Every stiffness times `factor`.
+    #[must_use]
+    pub fn scaled(self, factor: f64) -> Self {
+        Self {
+            axial: self.axial * factor,
+            bending: self.bending * factor,
+            torsion: self.torsion * factor,
+        }
+    }
 }
 
 /// Spring constants of one prism segment (SPEC.md section 2, calibrated as

@@ -407,10 +407,12 @@ fn axis(
 }
 
 fn taper(points: &[DVec3], r0: f64, r1: f64) -> Vec<f64> {
-    let n = points.len();
-    (0..n)
-        .map(|i| r0 + (r1 - r0) * i as f64 / (n - 1) as f64)
-        .collect()
+    let mut along = vec![0.0];
+    for w in points.windows(2) {
+        along.push(along[along.len() - 1] + w[0].distance(w[1]));
+    }
+    let total = along[along.len() - 1];
+    along.iter().map(|s| r0 + (r1 - r0) * s / total).collect()
 }
 
 /// Tube meshes around rods, one loop of `sides` vertices (plus a seam
