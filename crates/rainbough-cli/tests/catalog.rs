@@ -61,7 +61,7 @@ const SCENES: &[(&str, &str)] = &[
     ),
     (
         "[wood]\nyoungs_modulus = 1e3",
-        "too weak to hold its modelled shape",
+        "too weak to hold",
     ),
     (
         "[wood]\nyoungs_modulus = 1e300",

@@ -190,7 +190,7 @@ fn flapping_hz(points: usize) -> f64 {
 /// A petiole's `points` set its resolution, not its shape, so the leaf's
 /// flapping converges as they grow: a convergence study against the
 /// finest petiole here (32 points). Measured when this was written:
-/// 5.386, 5.421, 5.439, 5.449 and 5.458 Hz at 4, 6, 8, 16 and 32 points.
+/// 5.374, 5.417, 5.433, 5.443 and 5.456 Hz at 4, 6, 8, 16 and 32 points.
 /// Before petiole shapes stopped depending on their points (each point
 /// turned the petiole down a further 0.08 rad) and their first segment,
 /// inside the branch, was made the stiff wood it is, 4 points were 12 %

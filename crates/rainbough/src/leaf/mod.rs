@@ -433,8 +433,11 @@ impl Leaf {
             .collect();
         let stiffest = {
             let rod = system.rod(petiole)?;
+            // The petiole's own springs: not those of the segment inside
+            // the branch, stiff as the wood around it.
             rod.segments
                 .iter()
+                .skip(usize::from(rod.embedded))
                 .map(|s| s.shear.max(s.ring).max(s.axial_type))
                 .fold(0.0, f64::max)
         };

@@ -31,8 +31,11 @@ const ATTACH_REACH: f64 = 3.0;
 const EMBEDDED_REACH: f64 = 1.1;
 
 /// How much stiffer an embedded first segment is than the child's own
-/// section: enough that it adds about 1 % of a petiole's compliance, not
-/// so much that it sets the system's stiffest springs by far.
+/// section. A real twig's wood is some hundreds of times stiffer than its
+/// petiole; 30 leaves the segment about 0.5 % of a petiole's compliance
+/// (10 leaves 1.6 %). It is the stiffest thing on the Table 1 scenes, and
+/// it shortens the explicit integrators' stable step on `table1-2` from
+/// 5.6 to 2.0 us.
 const EMBEDDED_STIFFENING: f64 = 30.0;
 
 /// Raw spring constants: the expert override of the calibration.
@@ -453,6 +456,7 @@ impl RodSystem {
             reference_omega: omega1,
             mean_bending: mean_section.bending,
             length,
+            embedded,
         });
         self.damping_dirty = true;
         self.cache = super::integrate::Cache::default();

@@ -241,6 +241,7 @@ impl SectionStiffness {
             torsion: material.shear_modulus() * 2.0 * i,
         }
     }
+
     /// Every stiffness times `factor`.
     #[must_use]
     pub fn scaled(self, factor: f64) -> Self {

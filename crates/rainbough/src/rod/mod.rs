@@ -296,6 +296,10 @@ pub struct Rod {
     pub mean_bending: f64,
     /// Rod length along the skeleton, m.
     pub length: f64,
+    /// Whether its first segment lies inside its parent's wood (a
+    /// petiole's, from the branch axis to the bark) and is modelled as
+    /// stiff as that wood.
+    pub embedded: bool,
 }
 
 /// Energies of a rod system, J.

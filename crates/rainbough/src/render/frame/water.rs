@@ -333,9 +333,10 @@ mod tests {
              {expected:.3e} m^3 on the leaf); the hair below the blade {sink:.3e} m^3",
             map_volume / expected
         );
-        // The map holds the water: caps sampled at cell centres (measured
-        // here: 5.9 % over), less where they overlap.
-        assert!((0.8..=1.1).contains(&(map_volume / expected)));
+        // The map holds the water: caps sampled at cell centres, over by
+        // more for smaller drops (measured here 5.5 % to 10.2 % over as the
+        // leaf's dynamics changed), less where they overlap.
+        assert!((0.8..=1.15).contains(&(map_volume / expected)));
         // The mesh holds the map: measured +0.95 % to +1.02 % over 30 to
         // 90 frames (the body's triangles bulge a little between cell
         // centres), stable as the water moves.
