@@ -59,10 +59,7 @@ const SCENES: &[(&str, &str)] = &[
         "[petiole]\nyoungs_modulus = 0.0",
         "petiole.youngs_modulus = 0",
     ),
-    (
-        "[wood]\nyoungs_modulus = 1e3",
-        "too weak to hold",
-    ),
+    ("[wood]\nyoungs_modulus = 1e3", "too weak to hold"),
     (
         "[wood]\nyoungs_modulus = 1e300",
         "wood.youngs_modulus = 1e300",

@@ -102,13 +102,15 @@ impl RodSystem {
         if loads.iter().all(|f| *f == DVec3::ZERO) {
             return Ok(SagFreeReport::default());
         }
-        let u = self.static_displacement(&loads).ok_or_else(|| RodError::Skeleton(
+        let u = self.static_displacement(&loads).ok_or_else(|| {
+            RodError::Skeleton(
             "the sag-free rest state has no solution: the rods are too weak to hold their modelled \
              shape to working precision (some far softer than others they carry), or are not held \
              rigidly by a clamped root; make them stiffer, or use simulation.start = \"rest\" to \
              start unloaded"
                 .to_string(),
-        ))?;
+        )
+        })?;
         let mut report = SagFreeReport {
             removed_sag: u.iter().map(|v| v.length()).fold(0.0, f64::max),
             ..SagFreeReport::default()
