@@ -33,7 +33,7 @@ const EMBEDDED_REACH: f64 = 1.1;
 /// How much stiffer an embedded first segment is than the child's own
 /// section. A real twig's wood is some hundreds of times stiffer than its
 /// petiole. Going from 10 to 30 lowered the tip deflection of
-/// tests/branching.rs's embedded child by 1.1 %, so by the 1/k scaling 30
+/// tests/branching.rs's embedded child by 1.0 %, so by the 1/k scaling 30
 /// leaves the segment about 0.5 % of the child's compliance. It is the
 /// stiffest thing on the Table 1 scenes, and it shortens the explicit
 /// integrators' stable step on `table1-2` from 5.6 to 2.0 us.

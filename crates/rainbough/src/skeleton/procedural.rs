@@ -346,13 +346,13 @@ impl PetiolePlacement {
             } else {
                 piece
             };
+            // A vertical petiole has no down to turn to.
             let side = d.cross(DVec3::Z);
+            let axis = (side.length() > 1e-9).then(|| side.normalize());
             for j in 0..m {
-                let dir = if side.length() > 1e-9 {
-                    DQuat::from_axis_angle(side.normalize(), -turn * (j as f64 + 0.5)) * d
-                } else {
-                    d
-                };
+                let dir = axis.map_or(d, |a| {
+                    DQuat::from_axis_angle(a, -turn * (j as f64 + 0.5)) * d
+                });
                 let p = *points.last().expect("non-empty") + dir * chord;
                 points.push(p);
             }
