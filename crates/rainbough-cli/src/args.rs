@@ -333,6 +333,10 @@ pub struct WindowArgs {
     /// Rod integrator [default: the preset's].
     #[arg(long, value_parser = named::<Integrator>())]
     pub integrator: Option<Integrator>,
+    /// Steps a frame of the whole simulation [default: the integrator's
+    /// own: 2 for ros34, 4 for the others].
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=100_000))]
+    pub steps_per_frame: Option<u32>,
     /// Worker threads [default: one per core]. Results do not depend on it.
     #[arg(long, value_parser = threads())]
     pub threads: Option<usize>,
@@ -363,6 +367,7 @@ impl TryFrom<&WindowArgs> for FrameRateOptions {
             measure_s: w.seconds,
             preset: None,
             integrator: w.integrator,
+            steps_per_frame: w.steps_per_frame.map(|s| s as usize),
         })
     }
 }

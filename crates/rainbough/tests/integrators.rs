@@ -1,19 +1,19 @@
 //! The integrators at frame-size steps (SPEC.md section 2, "Time
 //! integration at frame-size steps"): a viewer sees the slow modes, so the
 //! default integrator must keep an 8 Hz cantilever's first frequency within
-//! 2 % and add under 0.01 of damping ratio at the step the scenes use (4
-//! steps of a 1/30 s frame), while backward Euler at that step damps it
-//! fifty times more.
+//! 2 % and add under 0.01 of damping ratio at the step the scenes use (2
+//! steps of a 1/30 s frame for ROS34, 4 for ROS2), while backward Euler at
+//! those steps damps it many times more.
 //!
 //! The cantilever is `bench rod --mode freq --elements 20`: L = 0.30 m, r =
 //! 2.5 mm, E = 1 GPa, 900 kg/m^3, f1 = 8.1925 Hz by Euler-Bernoulli. The
-//! damping ratio is measured from the logarithmic decrement of the tip's
-//! peaks; the measurement itself is checked against a known material
+//! damping ratio is measured from the decay of the tip's amplitude over
+//! the run; the measurement itself is checked against a known material
 //! damping ratio.
 
 use rainbough::bench::rod::{CantileverConfig, CantileverMode, CantileverResult, run_cantilever};
 use rainbough::rod::{DampingModel, Integrator};
-use rainbough::scene::SimulationSection;
+use rainbough::scene::Scene;
 
 fn free_vibration(integrator: Integrator, dt: f64, damping_ratio: f64) -> CantileverResult {
     let mut cfg = CantileverConfig::new(CantileverMode::Freq, 20, integrator);
@@ -25,17 +25,44 @@ fn free_vibration(integrator: Integrator, dt: f64, damping_ratio: f64) -> Cantil
 
 /// The rod step of the built-in scenes: a frame over its steps.
 fn scene_step() -> f64 {
-    let sim = SimulationSection::default();
-    1.0 / sim.frame_rate / sim.steps_per_frame as f64
+    let scene = Scene::default();
+    1.0 / scene.simulation.frame_rate / scene.steps_per_frame() as f64
 }
 
 #[test]
 fn the_default_integrator_rings_true_at_the_scenes_step_and_backward_euler_does_not() {
-    // ROS2 at 4 steps a frame: measured -0.87 % and a damping ratio of
-    // 0.0042; BDF2 at this step gives -5.2 % and 0.021, backward Euler
-    // -5.7 % and 0.20 (docs/rod-model.md).
+    // ROS34 at its 2 steps a frame: measured +0.30 % and a damping ratio
+    // of 0.0063. The linear analysis of its stability function accounts
+    // for 0.0006; the rest grows with the amplitude (0.0007 in all at a
+    // tenth of this 1 mm tip amplitude, 0.011 at three times it), the
+    // price of linearising each step at its start. ROS2 at this step
+    // gives -2.6 % and 0.0074, and backward Euler -17 % and 0.36
+    // (docs/rod-model.md).
     let h = scene_step();
-    assert_eq!(Integrator::default(), Integrator::Ros2);
+    assert_eq!(Integrator::default(), Integrator::Ros34);
+    assert_eq!(Integrator::Ros34.steps_per_frame(), 2);
+    assert!((h - 1.0 / 60.0).abs() < 1e-12, "{h}");
+    let ros34 = free_vibration(Integrator::Ros34, h, 0.0);
+    let z34 = ros34.damping_ratio.unwrap();
+    let be = free_vibration(Integrator::BackwardEuler, h, 0.0);
+    let ze = be.damping_ratio.unwrap();
+    eprintln!(
+        "h = {h:.5} s: ros34 f1 error {:+.3} %, damping {z34:.4}; backward Euler {:+.2} %, {ze:.4}",
+        ros34.rel_error * 100.0,
+        be.rel_error * 100.0
+    );
+    assert!(ros34.rel_error.abs() <= 0.02, "{ros34:?}");
+    assert!(z34 <= 0.01, "{ros34:?}");
+    assert!(ze > 0.1, "{be:?}");
+}
+
+#[test]
+fn ros2_rings_true_at_four_steps_a_frame_and_bdf2_and_backward_euler_do_not() {
+    // ROS2 at 4 steps a frame: measured -0.82 % and a damping ratio of
+    // 0.0017; BDF2 at this step gives -5.1 % and 0.015, backward Euler
+    // -5.7 % and 0.20 (docs/rod-model.md).
+    let h = 1.0 / 120.0;
+    assert_eq!(Integrator::Ros2.steps_per_frame(), 4);
     let ros2 = free_vibration(Integrator::Ros2, h, 0.0);
     let bdf2 = free_vibration(Integrator::Bdf2, h, 0.0);
     let be = free_vibration(Integrator::BackwardEuler, h, 0.0);
@@ -59,7 +86,7 @@ fn the_default_integrator_rings_true_at_the_scenes_step_and_backward_euler_does_
 
 #[test]
 fn bdf2_rings_true_at_eight_steps_a_frame() {
-    // Measured -1.58 % and a damping ratio of 0.0058.
+    // Measured -1.57 % and a damping ratio of 0.0026.
     let h = 1.0 / 240.0;
     let bdf2 = free_vibration(Integrator::Bdf2, h, 0.0);
     let zb = bdf2.damping_ratio.unwrap();
@@ -101,6 +128,32 @@ fn ros2_converges_at_second_order_in_the_step() {
     let f0 = converges_at_second_order(Integrator::Ros2);
     let g0 = free_vibration(Integrator::Bdf2, 1e-4, 0.0).value;
     assert!((f0 - g0).abs() < 1e-3 * f0, "{f0} against {g0}");
+}
+
+#[test]
+fn ros34_keeps_the_frequency_from_one_to_four_steps_a_frame() {
+    // Its stability function is third order, so the step's own frequency
+    // error is below what the zero crossings of a run of a few periods
+    // resolve (their spacing varies with the phase at which a step lands):
+    // measured -0.21 %, +0.44 % and +0.06 % at 1, 2 and 4 steps of 1/30 s
+    // against the time-converged frequency, ROS2's -9.6 %, -2.5 % and
+    // -0.68 %; the time-converged frequency agrees with BDF2's.
+    let f0 = free_vibration(Integrator::Ros34, 1e-4, 0.0).value;
+    let g0 = free_vibration(Integrator::Bdf2, 1e-4, 0.0).value;
+    assert!((f0 - g0).abs() < 1e-3 * f0, "{f0} against {g0}");
+    for steps in [1.0, 2.0, 4.0] {
+        let h = 1.0 / (30.0 * steps);
+        let ros34 = free_vibration(Integrator::Ros34, h, 0.0).value;
+        let ros2 = free_vibration(Integrator::Ros2, h, 0.0).value;
+        let (e34, e2) = ((ros34 - f0) / f0, (ros2 - f0) / f0);
+        eprintln!(
+            "{steps} steps a frame: ros34 {:+.3} %, ros2 {:+.3} %",
+            e34 * 100.0,
+            e2 * 100.0
+        );
+        assert!(e34.abs() < 0.005, "{e34}");
+        assert!(e34.abs() < e2.abs(), "{e34} against ros2's {e2}");
+    }
 }
 
 #[test]

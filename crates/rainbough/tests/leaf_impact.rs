@@ -209,3 +209,58 @@ fn a_leaf_rings_at_a_frequency_that_converges_with_its_petioles_points() {
         assert!(error(i + 1).abs() < error(i).abs(), "{f:?}");
     }
 }
+
+/// The default leaf's flapping after a downward poke at its centre, under
+/// the scene's own damping (Kelvin-Voigt dashpots on every spring), with
+/// `integrator` at steps of `dt`: the frequency from the upward zero
+/// crossings of its centre's height over 2 s, and the damping ratio from
+/// the decay of the peaks of each cycle after the first.
+fn flapping_and_damping(integrator: Integrator, dt: f64) -> (f64, f64) {
+    let mut scene = builtin("single-leaf").unwrap();
+    scene.rain.enabled = false;
+    scene.model.integrator = Some(integrator);
+    let mut w = World::build(&scene, "single-leaf").unwrap();
+    let rest = w.leaves[LeafId(0)].frame(&w.rods).origin;
+    w.poke(0, DVec3::new(0.0, 0.0, -1e-5)).unwrap();
+    let (mut t, mut prev, mut top) = (0.0, 0.0f64, 0.0f64);
+    let (mut crossings, mut peaks) = (Vec::new(), Vec::new());
+    while t < 2.0 {
+        w.rods.step(dt).unwrap();
+        t += dt;
+        let z = w.leaves[LeafId(0)].frame(&w.rods).origin.z - rest.z;
+        top = top.max(z.abs());
+        if prev < 0.0 && z >= 0.0 {
+            crossings.push(t - dt * z / (z - prev));
+            peaks.push(top);
+            top = 0.0;
+        }
+        prev = z;
+    }
+    let n = crossings.len();
+    let f = (n - 1) as f64 / (crossings[n - 1] - crossings[0]);
+    let delta = (peaks[1] / peaks[n - 1]).ln() / (n - 2) as f64;
+    (f, delta / (2.0 * std::f64::consts::PI))
+}
+
+/// At the step the scenes take (ROS34, 2 steps of a 1/30 s frame) a
+/// leaf flaps as it does at 0.2 ms steps: measured 5.481 against 5.418 Hz
+/// (+1.2 %) and a damping ratio of 0.036 against 0.030. The implicit
+/// systems used to drop the geometric stiffness of every compressed
+/// spring, and the petiole's springs hold the leaf up compressed by up to
+/// 0.34 % (2.1 % on the tree's): that error of the Jacobian damped this
+/// flapping with a ratio of 0.34 at 1/120 s steps (ROS2's 4 steps a
+/// frame) and 0.94 at 1/60 s, where the leaf barely rang at all.
+#[test]
+fn a_leaf_flaps_at_the_scenes_step_as_at_a_fine_one() {
+    let (f0, z0) = flapping_and_damping(Integrator::Ros34, 2e-4);
+    let (f, z) = flapping_and_damping(Integrator::Ros34, 1.0 / 60.0);
+    let (f2, z2) = flapping_and_damping(Integrator::Ros2, 1.0 / 120.0);
+    eprintln!(
+        "0.2 ms: {f0:.3} Hz, damping {z0:.4}; ros34 at 1/60 s: {f:.3} Hz, {z:.4}; ros2 at 1/120 s: \
+         {f2:.3} Hz, {z2:.4}"
+    );
+    assert!((f / f0 - 1.0).abs() < 0.025, "{f} against {f0}");
+    assert!((z - z0).abs() < 0.015, "{z} against {z0}");
+    assert!((f2 / f0 - 1.0).abs() < 0.025, "{f2} against {f0}");
+    assert!((z2 - z0).abs() < 0.015, "{z2} against {z0}");
+}

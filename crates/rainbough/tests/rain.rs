@@ -174,7 +174,7 @@ fn falling_drops_all_land_on_a_leaf_in_their_path() {
     // 1 cm over the step), so that the path is the straight line aimed.
     let mut scene = dry("single-leaf");
     scene.simulation.gravity = [0.0; 3];
-    scene.simulation.steps_per_frame = 1;
+    scene.simulation.steps_per_frame = Some(1);
     scene.model.drag = Some(rainbough::rain::DragModel::None);
     let world = World::build(&scene, "single-leaf").unwrap();
     let leaf = &world.leaves[LeafId(0)];
@@ -241,14 +241,14 @@ fn a_drop_near_the_tip_deflects_the_leaf_and_it_rings_down() {
     // and rings down at its own frequency, which must lie in 1 to 20 Hz
     // (leaves flutter at a few hertz).
     let (mut scene, arrival) = drop_on_the_tip(ImpactModel::Physical);
-    scene.simulation.steps_per_frame = 20;
+    scene.simulation.steps_per_frame = Some(20);
     let mut world = World::build(&scene, "single-leaf").unwrap();
     while world.events.impacts == 0 && world.time() < arrival + 0.5 {
         world.step_frame().unwrap();
     }
     assert_eq!(world.events.landed, 1, "the drop missed the leaf");
     // Record the apex height for 3 s after the impact.
-    let dt = world.frame_dt() / scene.simulation.steps_per_frame as f64;
+    let dt = world.frame_dt() / scene.steps_per_frame() as f64;
     let mut z = Vec::new();
     let t0 = world.time();
     while world.time() < t0 + 3.0 {
@@ -332,7 +332,7 @@ fn a_paper_impact_hands_over_one_minus_eps_of_the_drops_energy() {
     // within the step itself, from the strain rate the impulse puts into
     // the petiole's last prism.
     scene.model.damping = Some(rainbough::rod::DampingModel::Mass);
-    scene.simulation.steps_per_frame = 100;
+    scene.simulation.steps_per_frame = Some(100);
     let eps = scene.rain.impact_loss;
     let mut world = World::build(&scene, "single-leaf").unwrap();
     // The sag-free leaf waits where the drop was aimed: stop the frames

@@ -183,7 +183,7 @@ fn the_tree_settles() {
     // 1000 leaves to rest within the test's time.
     let mut scene = dry("tree");
     scene.model.integrator = Some(Integrator::BackwardEuler);
-    scene.simulation.steps_per_frame = 1;
+    scene.simulation.steps_per_frame = Some(1);
     let mut world = World::build(&scene, "tree").unwrap();
     let at = settle(&mut world, 30.0);
     eprintln!("tree: at rest from {at:.2} s");
@@ -200,7 +200,7 @@ fn mesh_scene(file: &str) -> Scene {
     // Two backward Euler steps per frame: its numerical damping brings the
     // large low-poly trees to rest within the test's time.
     scene.model.integrator = Some(Integrator::BackwardEuler);
-    scene.simulation.steps_per_frame = 2;
+    scene.simulation.steps_per_frame = Some(2);
     scene
 }
 
@@ -431,30 +431,42 @@ fn same_scene_and_seed_give_the_same_bytes() {
 #[test]
 fn a_poked_leaf_springs_back_and_rings_down() {
     // An impulse on a leaf at rest moves it; damping brings it back to the
-    // same rest pose (a linear elastic system has one equilibrium).
-    let mut scene = dry("single-leaf");
+    // same rest pose (a linear elastic system has one equilibrium). The
+    // sag-free leaf is at rest from the start (it moved 9e-12 m by the
+    // poke); the poke moved its apex 8.8 mm under ROS34 at 2 steps a frame
+    // (13 mm at 64, where the first millisecond's fast modes still show),
+    // and its largest offset in the last of the eight seconds after was
+    // 1.0e-7 m (6.0e-6 m at 64 steps: the finer steps keep more of the
+    // fast modes ringing).
+    let mut scene = builtin("single-leaf").unwrap();
+    scene.rain.enabled = false;
     scene.simulation.pokes = vec![rainbough::scene::Poke {
-        time: 1.5,
+        time: 0.5,
         leaf: 0,
         impulse: [0.0, 0.0, -2e-4],
     }];
     let mut world = World::build(&scene, "single-leaf").unwrap();
-    while world.time() < 1.45 {
+    let start = world.leaf_apices()[0];
+    while world.time() < 0.45 {
         world.step_frame().unwrap();
     }
     let rest = world.leaf_apices()[0];
-    let mut peak = 0.0f64;
-    while world.time() < 6.0 {
+    assert!(
+        rest.distance(start) < 1e-9,
+        "the sag-free leaf moved before the poke"
+    );
+    let (mut peak, mut last_second) = (0.0f64, 0.0f64);
+    while world.time() < 8.45 {
         world.step_frame().unwrap();
-        peak = peak.max(world.leaf_apices()[0].distance(rest));
+        let offset = world.leaf_apices()[0].distance(rest);
+        peak = peak.max(offset);
+        if world.time() > 7.45 {
+            last_second = last_second.max(offset);
+        }
     }
-    let end = world.leaf_apices()[0].distance(rest);
-    // "Moves it": a millimetre. The sag-free leaf holds its modelled pose
-    // on a prestressed petiole; the poke moved its apex 1.8 mm there
-    // (2.0 mm and more from the sagged pose this test once started from).
     assert!(peak > 1e-3, "the poke moved the apex only {peak} m");
     assert!(
-        end < 1e-3 * peak.max(1e-3) + 1e-6,
-        "the apex ended {end} m from rest (peak {peak} m)"
+        last_second < 1e-3 * peak,
+        "the apex was still {last_second} m from rest in the last second (peak {peak} m)"
     );
 }

@@ -368,7 +368,7 @@ fn the_leaf_springs_back_when_its_hanging_drop_lets_go() {
     }
     assert_eq!(world.events.drips, 0, "it dripped before the trickle");
     let loaded = world.leaf_apices()[0].z;
-    let dt = world.frame_dt() / scene.simulation.steps_per_frame as f64;
+    let dt = world.frame_dt() / scene.steps_per_frame() as f64;
     // A trickle of 4.8 mm^3/s.
     let trickle = 4.8e-9;
     while world.events.drips == 0 && world.time() < 15.0 {

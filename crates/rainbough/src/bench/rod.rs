@@ -9,8 +9,10 @@
 //! - `freq`: released from the first Euler-Bernoulli mode shape, no
 //!   gravity, no damping; the first natural frequency from upward zero
 //!   crossings of the tip, against `1.8751^2 / (2 pi L^2) sqrt(E I / mu)`,
-//!   and the damping ratio from the decay of the tip's peaks (logarithmic
-//!   decrement): with no material damping, the integrator's own;
+//!   and the damping ratio from the decay of the tip's amplitude
+//!   `sqrt(w^2 + (w' / omega)^2)` over the run (least squares of its
+//!   logarithm, the logarithmic decrement of every step rather than of
+//!   sampled peaks): with no material damping, the integrator's own;
 //! - `twist`: settles under a tip torque about the axis; tip rotation
 //!   against `T L / (G J)`.
 //!
@@ -129,10 +131,18 @@ impl CantileverConfig {
             back_spring_ratio: 0.0,
             sim_time: if static_mode { 2.0 } else { 1.0 },
             dt: match integrator {
-                Integrator::BackwardEuler | Integrator::Bdf2 | Integrator::Ros2 if static_mode => {
+                Integrator::BackwardEuler
+                | Integrator::Bdf2
+                | Integrator::Ros2
+                | Integrator::Ros34
+                    if static_mode =>
+                {
                     5e-3
                 }
-                Integrator::BackwardEuler | Integrator::Bdf2 | Integrator::Ros2 => 2e-4,
+                Integrator::BackwardEuler
+                | Integrator::Bdf2
+                | Integrator::Ros2
+                | Integrator::Ros34 => 2e-4,
                 _ => 1e-3,
             },
             integrator,
@@ -199,36 +209,47 @@ pub struct CantileverResult {
     pub rel_error: f64,
     /// Tip speed at the end, m/s (how well a static mode settled).
     pub final_tip_speed: f64,
-    /// `freq` only: damping ratio of the free vibration, from the
-    /// logarithmic decrement `delta` between the first and the last peak
-    /// of the tip, `delta / sqrt(4 pi^2 + delta^2)`; with no material
-    /// damping, the integrator's numerical damping.
+    /// `freq` only: damping ratio of the free vibration
+    /// ([`damping_ratio_from_motion`] of the tip's motion at every step);
+    /// with no material damping, the integrator's numerical damping.
     pub damping_ratio: Option<f64>,
 }
 
-/// The damping ratio of a free vibration from its successive peaks
-/// (logarithmic decrement over all of them), or `None` with fewer than two
-/// positive peaks.
+/// The damping ratio of a free vibration of angular frequency `omega`
+/// (rad/s) from its samples `(t, w, w')`: the amplitude `A = sqrt(w^2 +
+/// (w' / omega)^2)`, constant for an undamped harmonic motion whatever its
+/// phase, decays as `exp(-sigma t)`; `sigma` is the least-squares slope of
+/// `-ln A` over `t`, and the ratio `s / sqrt(1 + s^2)` with `s = sigma /
+/// omega` (the logarithmic decrement `delta = 2 pi s` of every step, where
+/// peaks sampled a few times a period would miss their tops by up to `1 -
+/// cos(pi / samples)`, 29 % at four samples). `None` with fewer than two
+/// samples or a zero amplitude.
 #[must_use]
-pub fn damping_ratio_from_peaks(peaks: &[f64]) -> Option<f64> {
-    let (first, last) = (*peaks.first()?, *peaks.last()?);
-    if peaks.len() < 2 || first <= 0.0 || last <= 0.0 {
+pub fn damping_ratio_from_motion(samples: &[(f64, f64, f64)], omega: f64) -> Option<f64> {
+    if samples.len() < 2 || omega.is_nan() || omega <= 0.0 {
         return None;
     }
-    let delta = (first / last).ln() / (peaks.len() - 1) as f64;
-    Some(delta / (4.0 * PI * PI + delta * delta).sqrt())
-}
-
-/// The top of a sampled peak `w0 < w1 >= w2` by the parabola through the
-/// three samples (the samples of a peak miss its top by up to `1 - cos(pi
-/// / samples per period)`, 1.5 % at 18 samples).
-fn parabolic_peak(w0: f64, w1: f64, w2: f64) -> f64 {
-    let curvature = w0 - 2.0 * w1 + w2;
-    if curvature < 0.0 {
-        w1 - (w0 - w2).powi(2) / (8.0 * curvature)
-    } else {
-        w1
+    let n = samples.len() as f64;
+    let mut points = Vec::with_capacity(samples.len());
+    for &(t, w, rate) in samples {
+        let a = w.hypot(rate / omega);
+        if a.is_nan() || a <= 0.0 {
+            return None;
+        }
+        points.push((t, a.ln()));
     }
+    let t_mean = points.iter().map(|p| p.0).sum::<f64>() / n;
+    let y_mean = points.iter().map(|p| p.1).sum::<f64>() / n;
+    let (mut sty, mut stt) = (0.0, 0.0);
+    for &(t, y) in &points {
+        sty += (t - t_mean) * (y - y_mean);
+        stt += (t - t_mean) * (t - t_mean);
+    }
+    if stt <= 0.0 {
+        return None;
+    }
+    let s = -(sty / stt) / omega;
+    Some(s / (1.0 + s * s).sqrt())
 }
 
 /// Builds the cantilever rod system of a configuration.
@@ -331,9 +352,16 @@ pub fn run_cantilever(cfg: &CantileverConfig) -> Result<CantileverResult, RodErr
     let steps = (cfg.sim_time / cfg.dt).round().max(1.0) as usize;
     let mut crossings: Vec<f64> = Vec::new();
     let mut prev_w = sys.ring_frame(tip)?.origin.z - tip_rest.z;
-    // Released at rest from its largest displacement: the first peak.
-    let mut peaks: Vec<f64> = vec![prev_w];
-    let mut prev_prev_w = f64::NAN;
+    // The tip's motion at every step: (t, w, w').
+    let tip_nodes = sys.ring_nodes(tip)?;
+    let tip_rate = |sys: &RodSystem| {
+        tip_nodes
+            .iter()
+            .map(|n| sys.velocities()[n.0 as usize].z)
+            .sum::<f64>()
+            / tip_nodes.len() as f64
+    };
+    let mut motion: Vec<(f64, f64, f64)> = vec![(sys.time(), prev_w, tip_rate(&sys))];
     let mut substep_dt = cfg.dt;
     let start = Instant::now();
     for _ in 0..steps {
@@ -352,10 +380,7 @@ pub fn run_cantilever(cfg: &CantileverConfig) -> Result<CantileverResult, RodErr
             if prev_w < 0.0 && w >= 0.0 {
                 crossings.push(t0 + cfg.dt * (-prev_w) / (w - prev_w));
             }
-            if prev_w > 0.0 && prev_w > prev_prev_w && prev_w >= w {
-                peaks.push(parabolic_peak(prev_prev_w, prev_w, w));
-            }
-            prev_prev_w = prev_w;
+            motion.push((sys.time(), w, tip_rate(&sys)));
             prev_w = w;
         }
     }
@@ -377,7 +402,6 @@ pub fn run_cantilever(cfg: &CantileverConfig) -> Result<CantileverResult, RodErr
             (crossings.len() - 1) as f64 / (crossings[crossings.len() - 1] - crossings[0])
         }
     };
-    let tip_nodes = sys.ring_nodes(tip)?;
     let final_tip_speed = tip_nodes
         .iter()
         .map(|n| sys.velocities()[n.0 as usize])
@@ -399,7 +423,7 @@ pub fn run_cantilever(cfg: &CantileverConfig) -> Result<CantileverResult, RodErr
         rel_error: (value - reference) / reference,
         final_tip_speed,
         damping_ratio: match cfg.mode {
-            CantileverMode::Freq => damping_ratio_from_peaks(&peaks),
+            CantileverMode::Freq => damping_ratio_from_motion(&motion, 2.0 * PI * value),
             _ => None,
         },
     })

@@ -62,6 +62,8 @@ pub struct FrameRateOptions {
     pub preset: Option<Preset>,
     /// Rod integrator (default: the preset's).
     pub integrator: Option<Integrator>,
+    /// Steps a frame (default: the scene's, [`Scene::steps_per_frame`]).
+    pub steps_per_frame: Option<usize>,
 }
 
 impl Default for FrameRateOptions {
@@ -71,6 +73,7 @@ impl Default for FrameRateOptions {
             measure_s: 8.0,
             preset: None,
             integrator: None,
+            steps_per_frame: None,
         }
     }
 }
@@ -142,6 +145,9 @@ pub fn frame_rate(
     }
     if let Some(i) = options.integrator {
         scene.model.integrator = Some(i);
+    }
+    if let Some(s) = options.steps_per_frame {
+        scene.simulation.steps_per_frame = Some(s);
     }
     scene.simulation.duration = options.warmup_s + options.measure_s;
     let mut world = World::build(&scene, origin)?;

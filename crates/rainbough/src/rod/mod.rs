@@ -220,7 +220,7 @@ impl Default for RodParams {
     fn default() -> Self {
         Self {
             gravity: DVec3::new(0.0, 0.0, -9.81),
-            integrator: Integrator::Ros2,
+            integrator: Integrator::Ros34,
             back_spring_ratio: 0.0,
             explicit_safety: 0.9,
             auto_substep: true,

@@ -133,11 +133,22 @@ impl SpringSet {
         v: &[DVec3],
         [l, inv_l]: [f64; 2],
     ) -> SpringTerms {
-        self.terms_between(s, self.a[s] as usize, self.b[s] as usize, x, v, [l, inv_l])
+        self.terms_between(
+            s,
+            self.a[s] as usize,
+            self.b[s] as usize,
+            x,
+            v,
+            [l, inv_l],
+            0.0,
+        )
     }
 
-    /// [`Self::terms`], given the spring's ends `a` and `b`.
+    /// [`Self::terms`], given the spring's ends `a` and `b`, with the
+    /// geometric part `g = 1 - l0 / l` of the stiffness block kept down to
+    /// `geometric_floor` (<= 0; 0 keeps it under tension only).
     #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
     pub(crate) fn terms_between(
         &self,
         s: usize,
@@ -146,16 +157,14 @@ impl SpringSet {
         x: &[DVec3],
         v: &[DVec3],
         [l, inv_l]: [f64; 2],
+        geometric_floor: f64,
     ) -> SpringTerms {
         let l0 = self.rest_length[s];
         let n = (x[b] - x[a]) * inv_l;
         let stretch = l - l0;
         let rate = (v[b] - v[a]).dot(n);
         let k = self.stiffness[s];
-        // The geometric part `1 - l0 / l`, dropped under compression so
-        // that the implicit system stays positive definite (Choi and Ko
-        // 2002).
-        let geometric = (stretch * inv_l).max(0.0);
+        let geometric = (stretch * inv_l).max(geometric_floor);
         SpringTerms {
             force: n * (k * stretch + self.damping[s] * rate),
             n,
@@ -209,6 +218,26 @@ impl SpringSet {
         worst
     }
 
+    /// Per spring, the least geometric part `g = 1 - l0 / l` its stiffness
+    /// block keeps under [`Geometric::Full`]: its compression in the
+    /// modelled shape `rest` (the prestress that holds a sag-free branch
+    /// up, up to 2 % on the tree's petioles), less [`GEOMETRIC_MARGIN`].
+    /// Dropping the geometric stiffness of prestressed springs, as
+    /// [`Geometric::TensionOnly`] does, is an error of the Jacobian that
+    /// damps the ringing by a share growing with the step: a leaf of the
+    /// `single-leaf` scene flapping at 5.4 Hz with a damping ratio of 0.03
+    /// rang with 0.34 at 1/120 s steps and 0.94 at 1/60 s; with these
+    /// floors, 0.04 at both.
+    #[must_use]
+    pub fn geometric_floors(&self, rest: &[DVec3]) -> Vec<f64> {
+        (0..self.len())
+            .map(|s| {
+                let l = (rest[self.b[s] as usize] - rest[self.a[s] as usize]).length();
+                (1.0 - self.rest_length[s] / l).min(0.0) - GEOMETRIC_MARGIN
+            })
+            .collect()
+    }
+
     /// The stiffness block `K_e` of spring `s` (the derivative of the force
     /// on `b` by the position of `a`) at positions `x`, with the geometric
     /// part dropped under compression.
@@ -225,6 +254,29 @@ pub(crate) fn max_keeping_nan(a: f64, b: f64) -> f64 {
     if b > a || b.is_nan() { b } else { a }
 }
 
+/// How far past its compression in the modelled shape a spring keeps its
+/// exact geometric stiffness in the implicit steps
+/// ([`SpringSet::geometric_floors`]): 0.3 %, thirty times a ringing
+/// cantilever's strain. Beyond it (a leaf spun through a large angle in
+/// one linearised step, whose chords come out far too short) the exact
+/// term's negative stiffness feeds the step energy rather than describing
+/// a real state: with 1 %, the spun plate of the integrators' refinement
+/// test gained half its energy in a BDF2 step.
+pub(crate) const GEOMETRIC_MARGIN: f64 = 0.003;
+
+/// Which geometric stiffness an implicit system is assembled with.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Geometric {
+    /// The exact derivative of the springs' forces, negative across a
+    /// compressed spring, down to each spring's floor
+    /// ([`SpringSet::geometric_floors`]).
+    Full,
+    /// Only under tension, so that every block is positive semidefinite
+    /// and the implicit system positive definite at any step (Choi and Ko
+    /// 2002).
+    TensionOnly,
+}
+
 /// One spring's force, strain and stiffness at a state
 /// ([`SpringSet::terms`]).
 #[derive(Clone, Copy, Debug)]
@@ -236,7 +288,8 @@ pub(crate) struct SpringTerms {
     /// `|l - l0| / l0` (NaN if a position is not finite).
     pub strain: f64,
     /// The stiffness block is `axial n n^T + lateral I`, N/m: `k (1 - g)`
-    /// and `k g`, with the geometric part `g = max(0, 1 - l0 / l)`.
+    /// and `k g`, with the geometric part `g = 1 - l0 / l` kept down to a
+    /// floor ([`SpringSet::terms_between`]).
     pub axial: f64,
     /// See `axial`.
     pub lateral: f64,

@@ -92,7 +92,7 @@ pub enum Preset {
 /// The `physical` preset: what measurement supports (SPEC.md section 9).
 pub const PHYSICAL: ResolvedModel = ResolvedModel {
     preset: Preset::Physical,
-    integrator: Integrator::Ros2,
+    integrator: Integrator::Ros34,
     back_spring_ratio: 0.0,
     impact: ImpactModel::Physical,
     pressure: PressureModel::Physical,
@@ -298,13 +298,16 @@ pub struct SimulationSection {
     /// Frames per simulated second (default: 30).
     pub frame_rate: f64,
     /// Steps per frame of the whole simulation: rods, rain, water
-    /// (default: 4; explicit integrators substep the rods further as they
-    /// need). At 30 frames a second, ROS2's 4 steps keep
-    /// an 8 Hz mode's frequency within 0.9 % and add 0.004 of damping
-    /// ratio (docs/rod-model.md); BDF2 needs 8 steps for 1.6 % and 0.006;
-    /// backward Euler damps motions with `omega h` near 1 and needs far
-    /// more steps to let leaves ring.
-    pub steps_per_frame: usize,
+    /// (default: the integrator's own, [`Integrator::steps_per_frame`]:
+    /// 2 for ROS34, 4 for the others; explicit integrators substep the
+    /// rods further as they need). At 30 frames a second, ROS34's 2 steps
+    /// keep an 8 Hz mode's frequency within 0.1 % and ROS2's 4 within 0.9
+    /// %, with under 0.008 of damping ratio (docs/rod-model.md); BDF2
+    /// needs 8 steps for 1.6 %; backward Euler damps motions with `omega
+    /// h` near 1 and needs far more steps to let leaves ring. See
+    /// [`Scene::steps_per_frame`].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub steps_per_frame: Option<usize>,
     /// Seed of every random choice (default: 1).
     pub seed: u64,
     /// The state the rods start in (default: sag-free: the modelled shape
@@ -322,7 +325,7 @@ impl Default for SimulationSection {
         Self {
             duration: 2.0,
             frame_rate: 30.0,
-            steps_per_frame: 4,
+            steps_per_frame: None,
             seed: 1,
             start: StartState::SagFree,
             gravity: [0.0, 0.0, -9.81],
@@ -678,6 +681,15 @@ impl Scene {
             drag: m.drag.unwrap_or(preset.drag),
             rain_schedule: self.rain.schedule.unwrap_or(preset.rain_schedule),
         }
+    }
+
+    /// Steps a frame: `simulation.steps_per_frame`, or the resolved
+    /// integrator's own ([`Integrator::steps_per_frame`]).
+    #[must_use]
+    pub fn steps_per_frame(&self) -> usize {
+        self.simulation
+            .steps_per_frame
+            .unwrap_or_else(|| self.resolved_model().integrator.steps_per_frame())
     }
 
     /// Total number of leaves.

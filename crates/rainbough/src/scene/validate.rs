@@ -46,12 +46,14 @@ impl Scene {
             self.output.checkpoint_every,
             "a time >= 0 s (0: no checkpoints)",
         )?;
-        check(
-            (1..=100_000).contains(&sim.steps_per_frame),
-            "simulation.steps_per_frame",
-            sim.steps_per_frame,
-            "1 to 100000",
-        )?;
+        if let Some(steps) = sim.steps_per_frame {
+            check(
+                (1..=100_000).contains(&steps),
+                "simulation.steps_per_frame",
+                steps,
+                "1 to 100000",
+            )?;
+        }
         check(
             sim.gravity.iter().all(|g| g.is_finite()),
             "simulation.gravity",

@@ -15,7 +15,7 @@ pub struct WorldParams {
     pub gravity: DVec3,
     /// Length of a frame, s (one over `simulation.frame_rate`).
     pub frame_dt: f64,
-    /// Steps a frame (`simulation.steps_per_frame`).
+    /// Steps a frame ([`Scene::steps_per_frame`]).
     pub steps_per_frame: usize,
     /// Frames the scene's duration asks for (at least one).
     pub frame_count: u64,
@@ -42,7 +42,9 @@ impl WorldParams {
         Self {
             gravity: DVec3::from_array(sim.gravity),
             frame_dt: 1.0 / sim.frame_rate,
-            steps_per_frame: sim.steps_per_frame,
+            steps_per_frame: sim
+                .steps_per_frame
+                .unwrap_or_else(|| model.integrator.steps_per_frame()),
             frame_count: (sim.duration * sim.frame_rate).round().max(1.0) as u64,
             impact: model.impact,
             impact_loss: scene.rain.impact_loss,

@@ -64,10 +64,9 @@ pub fn rain(args: &RainBench) -> anyhow::Result<()> {
         )));
     }
     let scene = builtin(&args.builtin)?;
-    let sim = &scene.simulation;
     let dt = args
         .dt
-        .unwrap_or(1.0 / sim.frame_rate / sim.steps_per_frame as f64);
+        .unwrap_or(1.0 / scene.simulation.frame_rate / scene.steps_per_frame() as f64);
     check_step(dt)?;
     let origin = format!("built-in scene {}", args.builtin);
     eprintln!(

@@ -4,7 +4,7 @@
 use glam::{DMat3, DVec3};
 
 use crate::rod::solve::{BlockLdl, Ranges};
-use crate::rod::springs::SpringTerms;
+use crate::rod::springs::{Geometric, SpringTerms};
 use crate::rod::{RodError, RodRoot, RodSystem};
 
 /// The sparse system of the implicit steps.
@@ -28,12 +28,25 @@ pub(super) struct Implicit {
     /// others, after them.
     part_springs: Vec<Vec<SpringSlots>>,
     other_springs: Vec<SpringSlots>,
+    /// Each spring's unit direction at the last assembly, in the order of
+    /// `part_springs` and `other_springs`, for the dashpots' products of
+    /// [`RodSystem::rosenbrock_rhs`].
+    part_directions: Vec<Vec<DVec3>>,
+    other_directions: Vec<DVec3>,
     /// The ranges of `bx` of the columns in no part.
     separator_slots: Vec<(usize, usize)>,
     /// Forces on the free nodes, by block, N.
-    forces: Vec<DVec3>,
+    pub(super) forces: Vec<DVec3>,
     ldl: BlockLdl,
     pub(super) rhs: Vec<DVec3>,
+    /// The springs' geometric stiffness in the last assembly: in full
+    /// unless that system was not positive definite
+    /// ([`RodSystem::linearise`]).
+    geometric: Geometric,
+    /// Per spring, the floor of its geometric part in full
+    /// ([`SpringSet::geometric_floors`](crate::rod::springs::SpringSet::geometric_floors));
+    /// empty until first needed and after the rest lengths change.
+    floors: Vec<f64>,
 }
 
 const NONE: usize = usize::MAX;
@@ -88,8 +101,13 @@ impl SpringSlots {
 }
 
 impl Implicit {
+    /// Forgets what depends on the rest lengths.
+    pub(super) fn rest_lengths_changed(&mut self) {
+        self.floors.clear();
+    }
+
     /// Solves for `rhs` in place with the factors of the last
-    /// [`RodSystem::factor_and_solve`].
+    /// [`RodSystem::linearise`].
     pub(super) fn solve_again(&mut self) {
         let mut rhs = std::mem::take(&mut self.rhs);
         self.ldl.solve(&mut rhs);
@@ -260,12 +278,19 @@ impl Implicit {
             bx: vec![DMat3::ZERO; nnz],
             diag_slot,
             off_slot,
+            part_directions: part_springs
+                .iter()
+                .map(|list| vec![DVec3::ZERO; list.len()])
+                .collect(),
+            other_directions: vec![DVec3::ZERO; other_springs.len()],
             part_springs,
             other_springs,
             separator_slots,
             forces: vec![DVec3::ZERO; nb],
             ldl,
             rhs: vec![DVec3::ZERO; nb],
+            geometric: Geometric::Full,
+            floors: Vec::new(),
         }
     }
 }
@@ -317,16 +342,54 @@ impl RodSystem {
         }
     }
 
-    /// Linearises the forces at the current state: the forces on the free
+    /// Linearises the forces at the current state and factors the system
+    /// ([`Self::assemble`]): with the springs' geometric stiffness in full,
+    /// the exact Jacobian, whose error would otherwise damp the ringing by
+    /// a share that grows with the step (an 8 Hz cantilever under ROS34
+    /// at 1/60 s: 0.0077 of damping ratio with it dropped under
+    /// compression, 0.0050 with it); where that system is not positive
+    /// definite (a strongly compressed spring), again with it only under
+    /// tension, which is positive definite at any step. Returns the
+    /// largest strain at this state, as [`Self::assemble`] does.
+    pub(super) fn linearise(
+        &mut self,
+        sys: &mut Implicit,
+        c: f64,
+        d: &[DVec3],
+    ) -> Result<f64, RodError> {
+        if sys.floors.len() != self.springs.len() {
+            sys.floors = self.springs.geometric_floors(&self.rest_positions);
+        }
+        sys.geometric = Geometric::Full;
+        let strain = self.assemble(sys, c, d);
+        if sys.ldl.factor(&sys.bp, &sys.bi, &sys.bx).is_ok() {
+            return Ok(strain);
+        }
+        sys.geometric = Geometric::TensionOnly;
+        let again = self.assemble(sys, c, d);
+        if let Err(e) = sys.ldl.factor(&sys.bp, &sys.bi, &sys.bx) {
+            return Err(RodError::Unstable {
+                time: self.time,
+                reason: format!(
+                    "the implicit system lost positive definiteness (pivot {:.3e} at column {})",
+                    e.pivot, e.column
+                ),
+            });
+        }
+        Ok(strain.max(again))
+    }
+
+    /// Assembles the forces at the current state: the forces on the free
     /// nodes into `sys.forces` (by block; [`Self::total_forces`]'s), the
     /// block matrix `M + c D + c^2 K` into `sys.bx`, where `D` holds the
     /// mass damping, the back dashpots and the springs' dashpots and `K`
-    /// the springs' stiffness blocks and the back springs, and `c f - c K
-    /// d` into `sys.rhs`. The springs of each part of the factorisation's
-    /// partition are assembled in parallel, then those between parts.
-    /// Returns the largest strain at this state, or 0 where the step that
-    /// reached it returned it already.
-    pub(super) fn linearise(&mut self, sys: &mut Implicit, c: f64, d: &[DVec3]) -> f64 {
+    /// the springs' stiffness blocks (with `sys.geometric`'s geometric
+    /// stiffness) and the back springs, and `c f - c K d` into `sys.rhs`.
+    /// The springs of each part of the factorisation's partition are
+    /// assembled in parallel, then those between parts. Returns the
+    /// largest strain at this state, or 0 where the step that reached it
+    /// returned it already.
+    fn assemble(&mut self, sys: &mut Implicit, c: f64, d: &[DVec3]) -> f64 {
         use rayon::prelude::*;
         // External, gravity, mass damping and back springs on each free
         // node.
@@ -354,16 +417,26 @@ impl RodSystem {
             bx,
             part_springs,
             other_springs,
+            part_directions,
+            other_directions,
             separator_slots,
             forces,
             rhs,
             ldl,
+            geometric,
+            floors,
             ..
         } = &mut *sys;
-        let assemble = |list: &[SpringSlots], view: &mut Assembly| {
-            for slots in list {
+        let (geometric, floors) = (*geometric, &floors[..]);
+        let assemble = |list: &[SpringSlots], directions: &mut [DVec3], view: &mut Assembly| {
+            for (slots, direction) in list.iter().zip(directions) {
                 let (s, a, b) = (slots.spring as usize, slots.a as usize, slots.b as usize);
-                let t = springs.terms_between(s, a, b, x, v, lengths[s]);
+                let floor = match geometric {
+                    Geometric::Full => floors[s],
+                    Geometric::TensionOnly => 0.0,
+                };
+                let t = springs.terms_between(s, a, b, x, v, lengths[s], floor);
+                *direction = t.n;
                 let block = SpringTerms::outer_plus_identity(
                     t.n,
                     c * (c * t.axial + springs.damping[s]),
@@ -391,19 +464,22 @@ impl RodSystem {
         };
         let parts = ldl.parts();
         let mut views = split_assembly(parts, bp, &mut bx[..], &mut forces[..], &mut rhs[..]);
-        let mut part_assemble = |(view, list): (&mut Assembly, &Vec<SpringSlots>)| {
-            view.bx.fill(DMat3::ZERO);
-            assemble(list, view)
-        };
+        let mut part_assemble =
+            |((view, list), directions): ((&mut Assembly, &Vec<SpringSlots>), &mut Vec<DVec3>)| {
+                view.bx.fill(DMat3::ZERO);
+                assemble(list, directions, view)
+            };
         if views.len() > 1 {
             views
                 .par_iter_mut()
                 .zip(part_springs.par_iter())
+                .zip(part_directions.par_iter_mut())
                 .for_each(part_assemble);
         } else {
             views
                 .iter_mut()
                 .zip(part_springs.iter())
+                .zip(part_directions.iter_mut())
                 .for_each(&mut part_assemble);
         }
         drop(views);
@@ -419,7 +495,7 @@ impl RodSystem {
             forces: &mut forces[..],
             rhs: &mut rhs[..],
         };
-        assemble(other_springs, &mut all);
+        assemble(other_springs, other_directions, &mut all);
         self.scratch_lengths = lengths;
         for (blk, &i) in sys.block_node.iter().enumerate() {
             let m = self.masses[i];
@@ -434,7 +510,7 @@ impl RodSystem {
     }
 
     /// `-c (K d + D e)` into `sys.rhs`, by block, with `K` and `D` the
-    /// stiffness and damping of the last [`Self::linearise`], whose state
+    /// stiffness and damping of the last [`Self::assemble`], whose state
     /// must still be the current one (its spring lengths are still in
     /// `scratch_lengths`): the springs' blocks and dashpots, the back
     /// springs and dashpots and the mass damping.
@@ -442,11 +518,16 @@ impl RodSystem {
         use rayon::prelude::*;
         let (x, v) = (&self.positions, &self.velocities);
         let (springs, lengths) = (&self.springs, &self.scratch_lengths);
+        let (geometric, floors) = (sys.geometric, &sys.floors[..]);
         // The springs of `list` into `rhs`, whose first block is `start`.
         let add = |list: &[SpringSlots], start: usize, rhs: &mut [DVec3]| {
             for slots in list {
                 let (s, a, b) = (slots.spring as usize, slots.a as usize, slots.b as usize);
-                let t = springs.terms_between(s, a, b, x, v, lengths[s]);
+                let floor = match geometric {
+                    Geometric::Full => floors[s],
+                    Geometric::TensionOnly => 0.0,
+                };
+                let t = springs.terms_between(s, a, b, x, v, lengths[s], floor);
                 let (dd, de) = (d[b] - d[a], e[b] - e[a]);
                 let along = t.axial * t.n.dot(dd) + springs.damping[s] * t.n.dot(de);
                 let kds = c * (t.n * along + t.lateral * dd);
@@ -485,19 +566,78 @@ impl RodSystem {
         }
     }
 
-    /// Factors the assembled matrix and solves for `sys.rhs` in place.
-    pub(super) fn factor_and_solve(&self, sys: &mut Implicit) -> Result<(), RodError> {
-        if let Err(e) = sys.ldl.factor(&sys.bp, &sys.bi, &sys.bx) {
-            return Err(RodError::Unstable {
-                time: self.time,
-                reason: format!(
-                    "the implicit system lost positive definiteness (pivot {:.3e} at column {})",
-                    e.pivot, e.column
-                ),
-            });
+    /// The right-hand side of a Rosenbrock stage after the first, into
+    /// `sys.rhs`, by block, without the springs' stiffness: where the last
+    /// solve gave `A sigma = rho` (`A = M + c D + c^2 K` of the last
+    /// [`Self::linearise`]) with `rho = c M r_v - c^2 K r_x`, the next
+    /// stage solves for `u = (r_x + sigma, sigma / c)`, whose right-hand
+    /// side `c M u_v - c^2 K u_x` is, as `c^2 K sigma = rho - M sigma - c
+    /// D sigma`, `2 M sigma - c M r_v + c D sigma`. `carry` holds `c M
+    /// r_v` by block (`c f` after the first stage, `M sigma` of the solve
+    /// before after the others). `D` is the mass damping, the back
+    /// dashpots and the springs' dashpots along their directions at the
+    /// assembly; the state must still be the assembly's.
+    pub(super) fn rosenbrock_rhs(
+        &self,
+        sys: &mut Implicit,
+        c: f64,
+        sigma: &[DVec3],
+        carry: &[DVec3],
+    ) {
+        use rayon::prelude::*;
+        let damping = &self.springs.damping;
+        // The springs' dashpots of `list`, `c D sigma`, into `rhs`, whose
+        // first block is `start`.
+        let add = |list: &[SpringSlots], directions: &[DVec3], start: usize, rhs: &mut [DVec3]| {
+            for (slots, &n) in list.iter().zip(directions) {
+                let d = damping[slots.spring as usize];
+                if d == 0.0 {
+                    continue;
+                }
+                let at = |blk: u32| {
+                    if blk == NO_SLOT {
+                        DVec3::ZERO
+                    } else {
+                        sigma[blk as usize]
+                    }
+                };
+                let f = n * (c * d * n.dot(at(slots.a_block) - at(slots.b_block)));
+                if slots.a_block != NO_SLOT {
+                    rhs[slots.a_block as usize - start] += f;
+                }
+                if slots.b_block != NO_SLOT {
+                    rhs[slots.b_block as usize - start] -= f;
+                }
+            }
+        };
+        for (blk, &i) in sys.block_node.iter().enumerate() {
+            let m = self.masses[i];
+            let diagonal = m * self.mass_damping[i] + self.back_damping[i];
+            sys.rhs[blk] = (2.0 * m + c * diagonal) * sigma[blk] - carry[blk];
         }
-        sys.solve_again();
-        Ok(())
+        let parts = sys.ldl.parts();
+        let mut rows = Ranges::new(&mut sys.rhs[..]);
+        let mut views: Vec<(usize, &mut [DVec3])> = parts
+            .iter()
+            .map(|&(from, to)| (from, rows.take(from, to)))
+            .collect();
+        if views.len() > 1 {
+            views
+                .par_iter_mut()
+                .zip(sys.part_springs.par_iter())
+                .zip(sys.part_directions.par_iter())
+                .for_each(|(((start, rhs), list), directions)| add(list, directions, *start, rhs));
+        } else {
+            for (((start, rhs), list), directions) in views
+                .iter_mut()
+                .zip(&sys.part_springs)
+                .zip(&sys.part_directions)
+            {
+                add(list, directions, *start, rhs);
+            }
+        }
+        drop(views);
+        add(&sys.other_springs, &sys.other_directions, 0, &mut sys.rhs);
     }
 }
 

@@ -78,19 +78,26 @@ pub enum Integrator {
     /// The two-stage Rosenbrock method ROS2 (Verwer, Spee, Blom and
     /// Hundsdorfer 1999) with `gamma = 1 - 1/sqrt(2)`, on the system
     /// linearised at the step's start: second order, L-stable; one
-    /// factorisation and two solves a step (the default).
-    #[default]
+    /// factorisation and two solves a step.
     Ros2,
+    /// A four-stage Rosenbrock method of the system linearised at the
+    /// step's start, with the L-stable, third-order stability function of
+    /// a single pole `1 / gamma`, `gamma = 0.23` (Norsett's restricted
+    /// Pade approximation): one factorisation and four solves a step, and
+    /// accurate at one or two steps a frame (the default).
+    #[default]
+    Ros34,
 }
 
 impl Integrator {
     /// All integrators, for listings and benchmarks.
-    pub const ALL: [Self; 5] = [
+    pub const ALL: [Self; 6] = [
         Self::ExplicitEuler,
         Self::SymplecticEuler,
         Self::BackwardEuler,
         Self::Bdf2,
         Self::Ros2,
+        Self::Ros34,
     ];
 
     /// The name used in files and on the command line.
@@ -102,6 +109,7 @@ impl Integrator {
             Self::BackwardEuler => "backward-euler",
             Self::Bdf2 => "bdf2",
             Self::Ros2 => "ros2",
+            Self::Ros34 => "ros34",
         }
     }
 
@@ -111,10 +119,26 @@ impl Integrator {
         Self::ALL.into_iter().find(|i| i.name() == name)
     }
 
+    /// The steps a 1/30 s frame takes under this scheme unless a scene
+    /// says otherwise (`simulation.steps_per_frame`): 2 for ROS34, whose
+    /// 8 Hz cantilever is then within 0.1 % of its frequency with a
+    /// damping ratio of 0.008 (docs/rod-model.md); 4 for the others (ROS2:
+    /// 0.9 % and 0.004; the explicit schemes substep the rods further).
+    #[must_use]
+    pub fn steps_per_frame(self) -> usize {
+        match self {
+            Self::Ros34 => 2,
+            _ => 4,
+        }
+    }
+
     /// Whether the scheme is explicit (and so substeps).
     #[must_use]
     pub fn is_explicit(self) -> bool {
-        !matches!(self, Self::BackwardEuler | Self::Bdf2 | Self::Ros2)
+        !matches!(
+            self,
+            Self::BackwardEuler | Self::Bdf2 | Self::Ros2 | Self::Ros34
+        )
     }
 }
 
@@ -158,6 +182,9 @@ impl Cache {
     pub(crate) fn rest_lengths_changed(&mut self) {
         self.bounds = None;
         self.previous = None;
+        if let Some(sys) = &mut self.implicit {
+            sys.rest_lengths_changed();
+        }
     }
 
     /// Adds an impulsive velocity change of node `i` to BDF2's previous
@@ -413,6 +440,7 @@ impl RodSystem {
         let before = match integrator {
             Integrator::Bdf2 => self.bdf2_step(h),
             Integrator::Ros2 => self.ros2_step(h),
+            Integrator::Ros34 => self.ros34_step(h),
             _ => self.implicit_step(h),
         };
         let after = match before {
@@ -468,7 +496,7 @@ impl RodSystem {
                 "explicit-euler amplifies undamped oscillations at any step: use symplectic-euler or ros2"
             }
             Integrator::SymplecticEuler => "use ros2, or a smaller step",
-            Integrator::BackwardEuler | Integrator::Bdf2 | Integrator::Ros2 => {
+            Integrator::BackwardEuler | Integrator::Bdf2 | Integrator::Ros2 | Integrator::Ros34 => {
                 "implicit integrators are stable at any step, so the loads drove it there: check forces, impulses \
                  and materials, or take smaller steps"
             }
@@ -587,10 +615,10 @@ impl RodSystem {
         let mut hv = std::mem::take(&mut self.scratch_positions);
         hv.clear();
         hv.extend(self.velocities.iter().map(|v| h * *v));
-        let strain = self.linearise(&mut sys, h, &hv);
+        let result = self.linearise(&mut sys, h, &hv);
         self.scratch_positions = hv;
-        let result = self.factor_and_solve(&mut sys);
         if result.is_ok() {
+            sys.solve_again();
             for (blk, &i) in sys.block_node.iter().enumerate() {
                 let dv = sys.rhs[blk];
                 self.velocities[i] += dv;
@@ -598,7 +626,7 @@ impl RodSystem {
             }
         }
         self.cache.implicit = Some(sys);
-        result.map(|()| strain)
+        result
     }
 
     /// One linearised BDF2 step. With `c = 2 h / 3`, `x' = (4 x - x_-) / 3 +
@@ -633,13 +661,14 @@ impl RodSystem {
                 (self.positions[i] - previous.positions[i]) / 3.0 + c * self.velocities[i]
             }),
         );
-        let strain = self.linearise(&mut sys, c, &d);
-        for (blk, &i) in sys.block_node.iter().enumerate() {
-            sys.rhs[blk] -= self.masses[i] * (previous.velocities[i] - self.velocities[i]) / 3.0;
-        }
+        let result = self.linearise(&mut sys, c, &d);
         self.scratch_positions = d;
-        let result = self.factor_and_solve(&mut sys);
         if result.is_ok() {
+            for (blk, &i) in sys.block_node.iter().enumerate() {
+                sys.rhs[blk] -=
+                    self.masses[i] * (previous.velocities[i] - self.velocities[i]) / 3.0;
+            }
+            sys.solve_again();
             for (blk, &i) in sys.block_node.iter().enumerate() {
                 let (x, v) = (self.positions[i], self.velocities[i]);
                 let v_new = v + sys.rhs[blk];
@@ -651,89 +680,14 @@ impl RodSystem {
             self.cache.previous = Some(previous);
         }
         self.cache.implicit = Some(sys);
-        result.map(|()| strain)
-    }
-}
-
-impl RodSystem {
-    /// One ROS2 step (Verwer et al. 1999) on the system linearised at the
-    /// current state, with `W = I - gamma h J` and `J` the Jacobian of the
-    /// first-order system there: `W k1 = F(y)`, `W k2 = F(y) + h J k1 - 2
-    /// k1` (ROS2 proper takes `F(y + h k1)`; see the module docs), `y' = y
-    /// + h (3 k1 + k2) / 2`. With `c = gamma h`, each stage's velocity part
-    /// solves `(M + c D + c^2 K) s = c M r_v - c K (c r_x)` for `s = c k_v`
-    /// (the one factorisation serves both) and `k_x = r_x + s`.
-    fn ros2_step(&mut self, h: f64) -> Result<f64, RodError> {
-        const GAMMA: f64 = 1.0 - std::f64::consts::FRAC_1_SQRT_2;
-        let c = GAMMA * h;
-        let inv_c = 1.0 / c;
-        let n = self.positions.len();
-        let mut sys = self.take_implicit();
-        // Stage 1: r = F(y) = (v, M^-1 f).
-        let mut d = std::mem::take(&mut self.scratch_positions);
-        d.clear();
-        d.extend(self.velocities.iter().map(|v| c * *v));
-        let strain = self.linearise(&mut sys, c, &d);
-        if let Err(e) = self.factor_and_solve(&mut sys) {
-            self.scratch_positions = d;
-            self.cache.implicit = Some(sys);
-            return Err(e);
-        }
-        let mut stage = std::mem::take(&mut self.cache.stage);
-        stage.resize(n);
-        let Stage { k1_x, k1_v, e } = &mut stage;
-        k1_x.fill(DVec3::ZERO);
-        k1_v.fill(DVec3::ZERO);
-        for (blk, &i) in sys.block_node.iter().enumerate() {
-            let s1 = sys.rhs[blk];
-            k1_v[i] = inv_c * s1;
-            k1_x[i] = self.velocities[i] + s1;
-        }
-        // Stage 2, with the forces at the stage state linearised, F(y + h
-        // k1) = F(y) + h J k1 = k1 + (1 - gamma) h J k1 (as W k1 = F(y)):
-        // r = -k1 + (1 - gamma) h J k1, so r_x = -k1_x + (1 - gamma) h k1_v
-        // and c M r_v = -c M k1_v - c (1 - gamma) h (K k1_x + D k1_v).
-        let b = (1.0 - GAMMA) * h;
-        for i in 0..n {
-            let r_x = b * k1_v[i] - k1_x[i];
-            d[i] = b * k1_x[i] + c * r_x;
-            e[i] = b * k1_v[i];
-        }
-        self.stiffness_rhs(&mut sys, c, &d, e);
-        for (blk, &i) in sys.block_node.iter().enumerate() {
-            sys.rhs[blk] -= (c * self.masses[i]) * k1_v[i];
-        }
-        sys.solve_again();
-        for (blk, &i) in sys.block_node.iter().enumerate() {
-            let s2 = sys.rhs[blk];
-            let k2_v = inv_c * s2;
-            let k2_x = (b * k1_v[i] - k1_x[i]) + s2;
-            self.positions[i] += h * (1.5 * k1_x[i] + 0.5 * k2_x);
-            self.velocities[i] += h * (1.5 * k1_v[i] + 0.5 * k2_v);
-        }
-        self.scratch_positions = d;
-        self.cache.stage = stage;
-        self.cache.implicit = Some(sys);
-        Ok(strain)
-    }
-}
-
-/// ROS2's stage vectors, by node, kept between steps.
-#[derive(Clone, Debug, Default)]
-pub(crate) struct Stage {
-    k1_x: Vec<DVec3>,
-    k1_v: Vec<DVec3>,
-    e: Vec<DVec3>,
-}
-
-impl Stage {
-    fn resize(&mut self, n: usize) {
-        for buf in [&mut self.k1_x, &mut self.k1_v, &mut self.e] {
-            buf.resize(n, DVec3::ZERO);
-        }
+        result
     }
 }
 
 mod implicit;
+mod rosenbrock;
+
+pub(crate) use rosenbrock::Stage;
+pub use rosenbrock::{ROS34_GAMMA, ros34_weights};
 #[cfg(test)]
 mod tests;

@@ -129,6 +129,7 @@ fn a_step_that_overstrains_a_spring_is_taken_again_in_halves() {
         Integrator::BackwardEuler,
         Integrator::Bdf2,
         Integrator::Ros2,
+        Integrator::Ros34,
     ] {
         let mut coarse = spun_leaf(integrator, omega);
         let before = coarse.energy().total();
@@ -162,11 +163,55 @@ fn a_step_that_overstrains_a_spring_is_taken_again_in_halves() {
 #[test]
 fn a_step_within_the_limit_is_not_refined() {
     // The swinging cantilever at a frame-size step: nothing to refine.
-    for integrator in [Integrator::Bdf2, Integrator::Ros2] {
+    for integrator in [Integrator::Bdf2, Integrator::Ros2, Integrator::Ros34] {
         let mut sys = swinging(integrator);
         for _ in 0..10 {
             let stats = sys.step(1.0 / 30.0).unwrap();
             assert_eq!((stats.refined, stats.substeps), (0, 1));
         }
     }
+}
+
+#[test]
+fn ros34s_stability_function_is_third_order_l_stable_and_a_stable() {
+    // R(z) = 1 + z sum_k beta_k (1 - gamma z)^-k, from the weights the
+    // step uses, against e^z (complex arithmetic by hand: z = x + i y).
+    use super::{ROS34_GAMMA, ros34_weights};
+    let beta = ros34_weights(ROS34_GAMMA);
+    let r = |x: f64, y: f64| -> (f64, f64) {
+        // w = 1 / (1 - gamma z).
+        let (a, b) = (1.0 - ROS34_GAMMA * x, -ROS34_GAMMA * y);
+        let d = a * a + b * b;
+        let w = (a / d, -b / d);
+        let (mut p, mut sum) = ((1.0, 0.0), (0.0, 0.0));
+        for bk in beta {
+            p = (p.0 * w.0 - p.1 * w.1, p.0 * w.1 + p.1 * w.0);
+            sum = (sum.0 + bk * p.0, sum.1 + bk * p.1);
+        }
+        (1.0 + x * sum.0 - y * sum.1, x * sum.1 + y * sum.0)
+    };
+    // Third order: the error against e^z falls by 2^4 = 16 as z halves.
+    let error = |y: f64| {
+        let (re, im) = r(0.0, y);
+        (re - y.cos()).hypot(im - y.sin())
+    };
+    for y in [0.4, 0.2, 0.1] {
+        let ratio = error(y) / error(y / 2.0);
+        assert!((14.0..18.0).contains(&ratio), "{y}: {ratio}");
+    }
+    // L-stable: R vanishes at infinity (as 1 / z).
+    let (re, im) = r(-1e8, 0.0);
+    assert!(re.hypot(im) < 1e-6, "R(-1e8) = {re} + {im} i");
+    // A-stable: |R| <= 1 on the imaginary axis (its pole is at 1 / gamma
+    // > 0); and an 8 Hz mode at one step of 1/60 s loses under 0.001 of
+    // damping ratio to it.
+    for k in 0..=4000 {
+        let y = 10f64.powf(-3.0 + 9.0 * k as f64 / 4000.0);
+        let (re, im) = r(0.0, y);
+        assert!(re.hypot(im) <= 1.0 + 1e-12, "|R({y} i)| = {}", re.hypot(im));
+    }
+    let y = 2.0 * std::f64::consts::PI * 8.0 / 60.0;
+    let (re, im) = r(0.0, y);
+    let zeta = -re.hypot(im).ln() / im.atan2(re);
+    assert!((0.0..0.001).contains(&zeta), "{zeta}");
 }
