@@ -229,7 +229,7 @@ impl SpringSet {
     /// rang with 0.34 at 1/120 s steps and 0.94 at 1/60 s; with these
     /// floors, 0.04 at both.
     #[must_use]
-    pub fn geometric_floors(&self, rest: &[DVec3]) -> Vec<f64> {
+    pub(crate) fn geometric_floors(&self, rest: &[DVec3]) -> Vec<f64> {
         (0..self.len())
             .map(|s| {
                 let l = (rest[self.b[s] as usize] - rest[self.a[s] as usize]).length();

@@ -1,7 +1,7 @@
 //! Time integration of the rod system: `M x'' + D x' + K x = F(t)`
 //! (SPEC.md eq. 3-5).
 //!
-//! Five schemes:
+//! Six schemes:
 //! - [`Integrator::ExplicitEuler`], the paper's: `x += h v; v += h a(x, v)`
 //!   with the old state. Kept for faithful reproduction; it amplifies every
 //!   undamped oscillation a little each step, so stiff rods blow up under
@@ -24,15 +24,16 @@
 //!   frequency to 1.6 % with a numerical damping ratio of 0.006
 //!   (docs/rod-model.md has the table). Its first step, and any step whose
 //!   length differs from the last, is a backward Euler step.
-//! - [`Integrator::Ros2`] (the default): the two-stage Rosenbrock method ROS2 (Verwer,
+//! - [`Integrator::Ros2`]: the two-stage Rosenbrock method ROS2 (Verwer,
 //!   Spee, Blom and Hundsdorfer 1999, SIAM J. Sci. Comput. 20, 1456) with
 //!   `gamma = 1 - 1/sqrt(2)`, applied to the system linearised at the
 //!   step's start: `W k1 = F(y)`, `W k2 = F(y) + h J k1 - 2 k1`, `y' = y +
 //!   h (3 k1 + k2) / 2`, `W = I - gamma h J`. One factorisation of the
 //!   same `M + c D + c^2 K` (`c = gamma h`) serves both stages. Second
 //!   order where the Jacobian is exact (as for BDF2, the parts it leaves
-//!   out, the compressed springs' geometric stiffness and the dashpots'
-//!   turning, are first order) and L-stable, one step (no history), and
+//!   out, the dashpots' turning and the geometric stiffness of springs
+//!   compressed far past their modelled prestress, are first order) and
+//!   L-stable, one step (no history), and
 //!   with a much smaller
 //!   error constant than BDF2: an 8 Hz cantilever keeps its frequency to
 //!   0.9 % at 4 steps a frame, where BDF2 needs 8 for 1.6 %. The second
@@ -42,6 +43,30 @@
 //!   size, and on the branch scenes the springs' turning then fed energy
 //!   into them: every built-in scene blew up within a second at 3 and 4
 //!   steps a frame.
+//! - [`Integrator::Ros34`] (the default): a four-stage Rosenbrock method
+//!   of the same linearisation, `u_1 = W^-1 F(y)`, `u_k = W^-1 u_(k-1)`,
+//!   `y' = y + h sum_k beta_k u_k`, whose stability function is Norsett's
+//!   restricted Pade approximation with a single pole, `R(z) = N(z) / (1 -
+//!   gamma z)^4` with `N` the terms of `(1 - gamma z)^4 e^z` up to `z^3`:
+//!   third order, L-stable, A-stable for `gamma >= 0.22364`, here 0.23
+//!   (Hairer and Wanner, Solving ODEs II, section IV.6). One
+//!   factorisation and four solves a step; the stages after the first
+//!   need no stiffness products. An 8 Hz cantilever keeps its frequency
+//!   to 0.3 % at 2 steps a frame with a damping ratio of 0.006, where ROS2
+//!   at 2 steps is 2.6 % off; a 15 Hz mode, by the linear analysis, is
+//!   0.6 % off with 0.003 of damping ratio, against ROS2's 2.4 % at 4
+//!   steps. Only the linearisation's stability function enters the step:
+//!   no stage vector is ever a state, so ROS2 proper's blow-up cannot
+//!   occur.
+//!
+//! Every implicit system keeps the springs' exact geometric stiffness `k
+//! (1 - l0 / l) (I - n n^T)`, negative across a compressed spring, down to
+//! the spring's compression in the modelled shape less 0.3 %, and falls
+//! back to keeping it under tension only (positive definite at any step)
+//! where the system it gives is not positive definite. Dropping it under
+//! every compression, as the implicit steps once did, damped a leaf held
+//! up by its prestressed petiole with a damping ratio of 0.34 at 4 steps a
+//! frame and 0.94 at 2, against 0.03 (0.04 now).
 //!
 //! Generalized-alpha (Chung and Hulbert 1993) was tried first: on the
 //! cantilever it is more accurate per step, but one linearised step of it
