@@ -96,7 +96,7 @@ fn a_blow_up_exits_with_code_1_and_says_what_to_do() {
     assert_eq!(out.status.code(), Some(1));
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(
-        stderr.contains("unstable") && stderr.contains("ros2"),
+        stderr.contains("unstable") && stderr.contains("ros34"),
         "{stderr}"
     );
 }

@@ -106,7 +106,7 @@ fn explicit_euler_blow_up_stops_with_a_clear_error() {
     }
     match result {
         Err(RodError::Unstable { reason, .. }) => {
-            assert!(reason.contains("ros2"), "unhelpful message: {reason}");
+            assert!(reason.contains("ros34"), "unhelpful message: {reason}");
         }
         other => panic!("expected an instability error, got {other:?}"),
     }

@@ -176,7 +176,7 @@ impl StartState {
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ModelChoices {
-    /// Rod integrator (physical: ros2; paper: symplectic-euler,
+    /// Rod integrator (physical: ros34; paper: symplectic-euler,
     /// the explicit Euler of mass-spring animation: the literal forward
     /// Euler, `explicit-euler`, amplifies every undamped oscillation at any
     /// step).
@@ -301,8 +301,8 @@ pub struct SimulationSection {
     /// (default: the integrator's own, [`Integrator::steps_per_frame`]:
     /// 2 for ROS34, 4 for the others; explicit integrators substep the
     /// rods further as they need). At 30 frames a second, ROS34's 2 steps
-    /// keep an 8 Hz mode's frequency within 0.1 % and ROS2's 4 within 0.9
-    /// %, with under 0.008 of damping ratio (docs/rod-model.md); BDF2
+    /// keep an 8 Hz mode's frequency within 0.3 % and ROS2's 4 within 0.8
+    /// %, with under 0.007 of damping ratio (docs/rod-model.md); BDF2
     /// needs 8 steps for 1.6 %; backward Euler damps motions with `omega
     /// h` near 1 and needs far more steps to let leaves ring. See
     /// [`Scene::steps_per_frame`].

@@ -429,7 +429,7 @@ fn refuse_explicit_overload(
             reason: format!(
                 "it would need {needed:.0} substeps of {limit:.3e} s for each rod step of {dt:.3e} s \
                  (limit {}): the rods are too stiff or too damped for an explicit integrator; use \
-                 model.integrator = \"ros2\", or mass damping (model.damping = \"mass\")",
+                 model.integrator = \"ros34\", or mass damping (model.damping = \"mass\")",
                 rod_params.max_substeps
             ),
         });

@@ -146,9 +146,9 @@ impl Integrator {
 
     /// The steps a 1/30 s frame takes under this scheme unless a scene
     /// says otherwise (`simulation.steps_per_frame`): 2 for ROS34, whose
-    /// 8 Hz cantilever is then within 0.1 % of its frequency with a
-    /// damping ratio of 0.008 (docs/rod-model.md); 4 for the others (ROS2:
-    /// 0.9 % and 0.004; the explicit schemes substep the rods further).
+    /// 8 Hz cantilever is then within 0.3 % of its frequency with a
+    /// damping ratio of 0.006 (docs/rod-model.md); 4 for the others (ROS2:
+    /// 0.8 % and 0.002; the explicit schemes substep the rods further).
     #[must_use]
     pub fn steps_per_frame(self) -> usize {
         match self {
@@ -391,7 +391,7 @@ impl RodSystem {
                     reason: format!(
                         "{} would need {needed:.0} substeps of {limit:.3e} s for a step of {dt:.3e} s \
                          (limit {}); this rod system is too stiff or too damped for an explicit \
-                         integrator: use ros2, or mass damping (model.damping = \"mass\" in a scene)",
+                         integrator: use ros34, or mass damping (model.damping = \"mass\" in a scene)",
                         integrator.name(),
                         self.params.max_substeps
                     ),
@@ -518,9 +518,9 @@ impl RodSystem {
     fn remedy(&self) -> &'static str {
         match self.params.integrator {
             Integrator::ExplicitEuler => {
-                "explicit-euler amplifies undamped oscillations at any step: use symplectic-euler or ros2"
+                "explicit-euler amplifies undamped oscillations at any step: use symplectic-euler or ros34"
             }
-            Integrator::SymplecticEuler => "use ros2, or a smaller step",
+            Integrator::SymplecticEuler => "use ros34, or a smaller step",
             Integrator::BackwardEuler | Integrator::Bdf2 | Integrator::Ros2 | Integrator::Ros34 => {
                 "implicit integrators are stable at any step, so the loads drove it there: check forces, impulses \
                  and materials, or take smaller steps"
