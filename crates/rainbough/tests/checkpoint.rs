@@ -142,7 +142,7 @@ fn resumed_run_matches(scene: &Scene, stop_at: u64, tag: &str) {
 
 #[test]
 fn a_resumed_run_ends_with_the_same_bytes() {
-    // The default branch in rain: rods under ROS2, drops in the air,
+    // The default branch in rain: rods under ROS34, drops in the air,
     // water, tails and wet traces on leaves,
     // random gusts. Stopped between two checkpoints (every 7.5 frames at
     // 30 fps): the resume redoes the frames after frame 15.

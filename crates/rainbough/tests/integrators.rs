@@ -51,8 +51,10 @@ fn the_default_integrator_rings_true_at_the_scenes_step_and_backward_euler_does_
         ros34.rel_error * 100.0,
         be.rel_error * 100.0
     );
+    // The goal, and closer bounds that would show a regression.
     assert!(ros34.rel_error.abs() <= 0.02, "{ros34:?}");
     assert!(z34 <= 0.01, "{ros34:?}");
+    assert!(ros34.rel_error.abs() < 0.006 && z34 < 0.008, "{ros34:?}");
     assert!(ze > 0.1, "{be:?}");
 }
 

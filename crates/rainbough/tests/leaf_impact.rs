@@ -163,8 +163,8 @@ fn an_off_axis_impact_twists_the_leaf_more_the_farther_from_the_midrib() {
 
 /// The frequency of a leaf's flapping after a downward poke at its centre,
 /// on a petiole of `points` skeleton points, from the upward zero
-/// crossings of its centre's height over 1 s at 0.2 ms steps (ROS2: its
-/// own error there is below 0.01 %).
+/// crossings of its centre's height over 1 s at 0.2 ms steps (ROS34, the
+/// default: its own error there is below 0.01 %).
 fn flapping_hz(points: usize) -> f64 {
     let mut scene = builtin("single-leaf").unwrap();
     scene.rain.enabled = false;

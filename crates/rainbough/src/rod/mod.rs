@@ -191,8 +191,8 @@ pub enum RodRoot {
 pub struct RodParams {
     /// Gravitational acceleration, m/s^2 (default: (0, 0, -9.81), z up).
     pub gravity: DVec3,
-    /// Time integrator (default: ROS2, second order and stable at any
-    /// step).
+    /// Time integrator (default: ROS34, L-stable and accurate at two
+    /// steps of a 1/30 s frame).
     pub integrator: Integrator,
     /// Back springs `S_sb`: ratio of the frequency `sqrt(k_sb / m)` of each
     /// node's back spring to its rod's first bending frequency; 0 turns them

@@ -4,7 +4,7 @@
 use glam::{DMat3, DVec3};
 
 use crate::rod::solve::{BlockLdl, Ranges};
-use crate::rod::springs::{Geometric, SpringTerms};
+use crate::rod::springs::{Geometric, SpringTerms, max_keeping_nan};
 use crate::rod::{RodError, RodRoot, RodSystem};
 
 /// The sparse system of the implicit steps.
@@ -345,9 +345,9 @@ impl RodSystem {
     /// Linearises the forces at the current state and factors the system
     /// ([`Self::assemble`]): with the springs' geometric stiffness in full,
     /// the exact Jacobian, whose error would otherwise damp the ringing by
-    /// a share that grows with the step (an 8 Hz cantilever under ROS34
-    /// at 1/60 s: 0.0077 of damping ratio with it dropped under
-    /// compression, 0.0050 with it); where that system is not positive
+    /// a share that grows with the step (the `single-leaf` leaf's flapping
+    /// under ROS34 at 1/60 s: a damping ratio of 0.94 with it dropped
+    /// under compression, 0.036 with it, 0.030 at 0.2 ms); where that system is not positive
     /// definite (a strongly compressed spring), again with it only under
     /// tension, which is positive definite at any step. Returns the
     /// largest strain at this state, as [`Self::assemble`] does.
@@ -376,7 +376,7 @@ impl RodSystem {
                 ),
             });
         }
-        Ok(strain.max(again))
+        Ok(max_keeping_nan(strain, again))
     }
 
     /// Assembles the forces at the current state: the forces on the free

@@ -21,7 +21,7 @@
 //!   (one Newton step, the same sparse LDL^T of `M + c D + c^2 K`). Second
 //!   order and L-stable: the stiff ring and axial modes die within a step
 //!   or two, while an 8 Hz cantilever at 240 steps a second keeps its
-//!   frequency to 1.6 % with a numerical damping ratio of 0.006
+//!   frequency to 1.6 % with a numerical damping ratio of 0.003
 //!   (docs/rod-model.md has the table). Its first step, and any step whose
 //!   length differs from the last, is a backward Euler step.
 //! - [`Integrator::Ros2`]: the two-stage Rosenbrock method ROS2 (Verwer,
@@ -36,7 +36,7 @@
 //!   L-stable, one step (no history), and
 //!   with a much smaller
 //!   error constant than BDF2: an 8 Hz cantilever keeps its frequency to
-//!   0.9 % at 4 steps a frame, where BDF2 needs 8 for 1.6 %. The second
+//!   0.8 % at 4 steps a frame, where BDF2 needs 8 for 1.6 %. The second
 //!   stage's forces are linearised (`F(y + h k1)` as `F(y) + h J k1`)
 //!   because evaluating them at the stage state, as ROS2 proper does, puts
 //!   the stiff modes' stage values at `1 - 1/gamma = -2.4` times their
@@ -48,12 +48,15 @@
 //!   `y' = y + h sum_k beta_k u_k`, whose stability function is Norsett's
 //!   restricted Pade approximation with a single pole, `R(z) = N(z) / (1 -
 //!   gamma z)^4` with `N` the terms of `(1 - gamma z)^4 e^z` up to `z^3`:
-//!   third order, L-stable, A-stable for `gamma >= 0.22364`, here 0.23
-//!   (Hairer and Wanner, Solving ODEs II, section IV.6). One
+//!   third order, L-stable, A-stable for `gamma` above about 0.2236, here
+//!   0.23 (Hairer and Wanner, Solving ODEs II, section IV.6). The step
+//!   never evaluates the forces away from its start, so on nonlinear
+//!   forces it is second order, as ROS2 is; only its stability function,
+//!   which rules the ringing, is third order. One
 //!   factorisation and four solves a step; the stages after the first
 //!   need no stiffness products. An 8 Hz cantilever keeps its frequency
-//!   to 0.3 % at 2 steps a frame with a damping ratio of 0.006, where ROS2
-//!   at 2 steps is 2.6 % off; a 15 Hz mode, by the linear analysis, is
+//!   within 0.3 % of beam theory at 2 steps a frame with a damping ratio
+//!   of 0.006, where ROS2 at 2 steps is 2.6 % off; a 15 Hz mode, by the linear analysis, is
 //!   0.6 % off with 0.003 of damping ratio, against ROS2's 2.4 % at 4
 //!   steps. Only the linearisation's stability function enters the step:
 //!   no stage vector is ever a state, so ROS2 proper's blow-up cannot
@@ -196,7 +199,7 @@ pub(crate) struct Cache {
     /// from them to the current state (cleared by
     /// [`RodSystem::set_state`](super::RodSystem::set_state)).
     pub(crate) previous: Option<Previous>,
-    /// ROS2's stage vectors.
+    /// The Rosenbrock methods' stage vectors.
     stage: Stage,
 }
 

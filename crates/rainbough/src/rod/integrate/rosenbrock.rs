@@ -95,11 +95,11 @@ impl Stage {
 }
 
 /// ROS34's `gamma`: the single pole of its stability function is at `1 /
-/// gamma`. The function is A-stable for `gamma >= 0.22364` (Hairer and
-/// Wanner, Solving ODEs II, section IV.6); just above that bound the
-/// visible modes are least damped (0.0034 of damping ratio for an 8 Hz
-/// mode at one step of 1/30 s) while the stiff ones still lose a factor
-/// of three a step at `omega h = 30`.
+/// gamma`. The function is A-stable for `gamma` above about 0.2236
+/// (Hairer and Wanner, Solving ODEs II, section IV.6); just above that
+/// bound the visible modes are least damped (0.0034 of damping ratio for
+/// an 8.19 Hz mode at one step of 1/30 s, by the linear analysis) while
+/// the stiff ones still lose a factor of three a step at `omega h = 30`.
 pub const ROS34_GAMMA: f64 = 0.23;
 
 /// The weights `beta_k` of ROS34's step `y' = y + h sum_k beta_k W^-k
