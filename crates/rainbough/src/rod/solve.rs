@@ -463,7 +463,7 @@ fn split_parts<'a>(
 }
 
 /// Each part's rows of `b`, borrowed apart: `(start, end, rows)`.
-fn split_rows<'a>(
+pub(crate) fn split_rows<'a>(
     parts: &[(usize, usize)],
     b: &'a mut [DVec3],
 ) -> Vec<(usize, usize, &'a mut [DVec3])> {

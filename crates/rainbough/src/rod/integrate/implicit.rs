@@ -3,7 +3,7 @@
 
 use glam::{DMat3, DVec3};
 
-use crate::rod::solve::{BlockLdl, Ranges};
+use crate::rod::solve::{BlockLdl, Ranges, split_rows};
 use crate::rod::springs::{Geometric, SpringTerms, max_keeping_nan};
 use crate::rod::{RodError, RodRoot, RodSystem};
 
@@ -542,19 +542,14 @@ impl RodSystem {
         sys.rhs.fill(DVec3::ZERO);
         // Each part's springs in parallel, as in the assembly, then the
         // others.
-        let parts = sys.ldl.parts();
-        let mut rows = Ranges::new(&mut sys.rhs[..]);
-        let mut views: Vec<(usize, &mut [DVec3])> = parts
-            .iter()
-            .map(|&(from, to)| (from, rows.take(from, to)))
-            .collect();
+        let mut views = split_rows(sys.ldl.parts(), &mut sys.rhs);
         if views.len() > 1 {
             views
                 .par_iter_mut()
                 .zip(sys.part_springs.par_iter())
-                .for_each(|((start, rhs), list)| add(list, *start, rhs));
+                .for_each(|((start, _, rhs), list)| add(list, *start, rhs));
         } else {
-            for ((start, rhs), list) in views.iter_mut().zip(&sys.part_springs) {
+            for ((start, _, rhs), list) in views.iter_mut().zip(&sys.part_springs) {
                 add(list, *start, rhs);
             }
         }
@@ -615,20 +610,17 @@ impl RodSystem {
             let diagonal = m * self.mass_damping[i] + self.back_damping[i];
             sys.rhs[blk] = (2.0 * m + c * diagonal) * sigma[blk] - carry[blk];
         }
-        let parts = sys.ldl.parts();
-        let mut rows = Ranges::new(&mut sys.rhs[..]);
-        let mut views: Vec<(usize, &mut [DVec3])> = parts
-            .iter()
-            .map(|&(from, to)| (from, rows.take(from, to)))
-            .collect();
+        let mut views = split_rows(sys.ldl.parts(), &mut sys.rhs);
         if views.len() > 1 {
             views
                 .par_iter_mut()
                 .zip(sys.part_springs.par_iter())
                 .zip(sys.part_directions.par_iter())
-                .for_each(|(((start, rhs), list), directions)| add(list, directions, *start, rhs));
+                .for_each(|(((start, _, rhs), list), directions)| {
+                    add(list, directions, *start, rhs)
+                });
         } else {
-            for (((start, rhs), list), directions) in views
+            for (((start, _, rhs), list), directions) in views
                 .iter_mut()
                 .zip(&sys.part_springs)
                 .zip(&sys.part_directions)

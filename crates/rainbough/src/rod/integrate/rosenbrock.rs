@@ -3,9 +3,34 @@
 
 use glam::DVec3;
 
+use super::implicit::Implicit;
 use crate::rod::{RodError, RodSystem};
 
 impl RodSystem {
+    /// The first stage of either Rosenbrock step with `c = gamma h`: the
+    /// system linearised at the current state and factored, and the
+    /// solution for `W^-1 F(y)`, `c k_v` by block, in `sys.rhs`; with the
+    /// largest strain at this state. `scratch_positions` holds `c v` after
+    /// it.
+    fn first_stage(&mut self, c: f64) -> Result<(Implicit, f64), RodError> {
+        let mut sys = self.take_implicit();
+        let mut d = std::mem::take(&mut self.scratch_positions);
+        d.clear();
+        d.extend(self.velocities.iter().map(|v| c * *v));
+        let result = self.linearise(&mut sys, c, &d);
+        self.scratch_positions = d;
+        match result {
+            Ok(strain) => {
+                sys.solve_again();
+                Ok((sys, strain))
+            }
+            Err(e) => {
+                self.cache.implicit = Some(sys);
+                Err(e)
+            }
+        }
+    }
+
     /// One ROS2 step (Verwer et al. 1999) on the system linearised at the
     /// current state, with `W = I - gamma h J` and `J` the Jacobian of the
     /// first-order system there: `W k1 = F(y)`, `W k2 = F(y) + h J k1 - 2
@@ -18,20 +43,9 @@ impl RodSystem {
         let c = GAMMA * h;
         let inv_c = 1.0 / c;
         let n = self.positions.len();
-        let mut sys = self.take_implicit();
         // Stage 1: r = F(y) = (v, M^-1 f).
+        let (mut sys, strain) = self.first_stage(c)?;
         let mut d = std::mem::take(&mut self.scratch_positions);
-        d.clear();
-        d.extend(self.velocities.iter().map(|v| c * *v));
-        let strain = match self.linearise(&mut sys, c, &d) {
-            Ok(strain) => strain,
-            Err(e) => {
-                self.scratch_positions = d;
-                self.cache.implicit = Some(sys);
-                return Err(e);
-            }
-        };
-        sys.solve_again();
         let mut stage = std::mem::take(&mut self.cache.stage);
         stage.resize(n);
         let Stage { k1_x, k1_v, e, .. } = &mut stage;
@@ -158,20 +172,7 @@ impl RodSystem {
         let c = ROS34_GAMMA * h;
         let inv_c = 1.0 / c;
         let n = self.positions.len();
-        let mut sys = self.take_implicit();
-        let mut d = std::mem::take(&mut self.scratch_positions);
-        d.clear();
-        d.extend(self.velocities.iter().map(|v| c * *v));
-        let result = self.linearise(&mut sys, c, &d);
-        self.scratch_positions = d;
-        let strain = match result {
-            Ok(strain) => strain,
-            Err(e) => {
-                self.cache.implicit = Some(sys);
-                return Err(e);
-            }
-        };
-        sys.solve_again();
+        let (mut sys, strain) = self.first_stage(c)?;
         let mut stage = std::mem::take(&mut self.cache.stage);
         stage.resize(n);
         let Stage {
