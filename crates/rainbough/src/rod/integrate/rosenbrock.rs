@@ -86,11 +86,15 @@ impl RodSystem {
 }
 
 /// The Rosenbrock methods' stage vectors, by node, kept between steps.
+/// ROS2 uses `k1_x`, `k1_v` and `e` as named; ROS34 borrows `k1_x` for its
+/// stage's `u_x` and `k1_v` for the weighted sum of its `u_v`, beside
+/// `sum_x`, so that the two methods share one set of buffers.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Stage {
     k1_x: Vec<DVec3>,
     k1_v: Vec<DVec3>,
     e: Vec<DVec3>,
+    /// ROS34: the weighted sum of its stages' `u_x`.
     sum_x: Vec<DVec3>,
     /// By block: the last solve's `sigma` and the next stage's `c M r_v`
     /// (ROS34).
