@@ -29,8 +29,11 @@ const PIVOT_TOLERANCE: f64 = 1e-14;
 pub struct BlockLdl {
     n: usize,
     lp: Vec<usize>,
-    li: Vec<usize>,
-    lx: Vec<Block4>,
+    /// `L` by block column: rows `li[lp[j]..lp[j + 1]]` (32-bit, and the
+    /// blocks packed as `DMat3`, 76 bytes an entry rather than 104, as
+    /// the solves stream `L` twice each), values `lx`.
+    li: Vec<u32>,
+    lx: Vec<DMat3>,
     /// `D^-1` per block column, transposed (a symmetric matrix's inverse
     /// is symmetric only up to rounding, and `L_ki = Y_i^T D_i^-1` is taken
     /// as `(D_i^-T Y_i)^T`).
@@ -64,8 +67,8 @@ struct Part<'a> {
     /// Index of the part's first entry of `L`.
     lstart: usize,
     lnz: &'a mut [usize],
-    li: &'a mut [usize],
-    lx: &'a mut [Block4],
+    li: &'a mut [u32],
+    lx: &'a mut [DMat3],
     d_inv_t: &'a mut [Block4],
     y: &'a mut [Block4],
 }
@@ -120,6 +123,11 @@ impl BlockLdl {
     /// block columns.
     #[must_use]
     pub fn symbolic(n: usize, bp: &[usize], bi: &[usize]) -> Self {
+        // Block rows of `L` are kept as `u32`.
+        assert!(
+            u32::try_from(n).is_ok(),
+            "{n} block columns: more than the factor's 32-bit row indices hold"
+        );
         let mut parent = vec![NONE; n];
         let mut lnz = vec![0usize; n];
         let mut flag = vec![NONE; n];
@@ -185,7 +193,7 @@ impl BlockLdl {
             parts,
             separator,
             li: vec![0; nnz],
-            lx: vec![Block4::ZERO; nnz],
+            lx: vec![DMat3::ZERO; nnz],
             d_inv_t: vec![Block4::ZERO; n],
             rp,
             rows,
@@ -331,8 +339,8 @@ impl BlockLdl {
 #[derive(Clone, Copy)]
 struct Lower<'a> {
     lp: &'a [usize],
-    li: &'a [usize],
-    lx: &'a [Block4],
+    li: &'a [u32],
+    lx: &'a [DMat3],
 }
 
 /// Calls a pass compiled for AVX2 and FMA where the CPU has them (the
@@ -401,11 +409,12 @@ fn forward(
     for j in cols {
         let bj = b[j - offset];
         for p in l.lp[j]..l.lp[j + 1] {
-            let r = l.li[p];
+            let r = l.li[p] as usize;
+            let lb = Block4::from_mat(&l.lx[p]);
             if r < end {
-                b[r - offset] -= l.lx[p].mul_vec(bj);
+                b[r - offset] -= lb.mul_vec(bj);
             } else {
-                owed.push((r, l.lx[p].mul_vec(bj)));
+                owed.push((r, lb.mul_vec(bj)));
             }
         }
     }
@@ -434,9 +443,9 @@ fn backward(
     for j in cols {
         let mut bj = b[j - offset];
         for p in l.lp[j]..l.lp[j + 1] {
-            let r = l.li[p];
+            let r = l.li[p] as usize;
             let br = if r < end { b[r - offset] } else { done[r] };
-            bj -= l.lx[p].transpose_mul_vec(br);
+            bj -= Block4::from_mat(&l.lx[p]).transpose_mul_vec(br);
         }
         b[j - offset] = bj;
     }
@@ -517,8 +526,8 @@ fn split_parts<'a>(
     parts: &[(usize, usize)],
     lp: &[usize],
     lnz: &'a mut [usize],
-    li: &'a mut [usize],
-    lx: &'a mut [Block4],
+    li: &'a mut [u32],
+    lx: &'a mut [DMat3],
     d_inv_t: &'a mut [Block4],
     y: &'a mut [Block4],
 ) -> Vec<Part<'a>> {
@@ -599,13 +608,13 @@ fn factor_row(sh: &Shared, part: &mut Part, k: usize) -> Result<(), NotPositiveD
         let end = start + part.lnz[i - o];
         let y = &mut part.y;
         for (&r, l) in part.li[start..end].iter().zip(&part.lx[start..end]) {
-            y[r - o].sub_product(l, &yi);
+            y[r as usize - o].sub_product(&Block4::from_mat(l), &yi);
         }
         // L_ki = Y_i^T D_i^-1, and D_k -= L_ki Y_i.
         let l_ki = part.d_inv_t[i - o].product(&yi).transpose();
         d.sub_product(&l_ki, &yi);
-        part.li[end] = k;
-        part.lx[end] = l_ki;
+        part.li[end] = k as u32;
+        part.lx[end] = l_ki.to_mat();
         part.lnz[i - o] += 1;
     }
     // D_k is symmetric up to rounding: use its mean with its transpose.
@@ -841,7 +850,8 @@ mod tests {
         };
         let bits = |(l, b): &(BlockLdl, Vec<DVec3>)| -> Vec<u64> {
             l.lx.iter()
-                .chain(&l.d_inv_t)
+                .map(Block4::from_mat)
+                .chain(l.d_inv_t.iter().copied())
                 .flat_map(|b| b.0.into_iter().flatten())
                 .chain(b.iter().flat_map(|v| v.to_array()))
                 .map(f64::to_bits)
