@@ -20,6 +20,10 @@
 
 use glam::{DMat3, DVec3};
 
+mod passes;
+
+use passes::{Lower, backward, diagonal, forward};
+
 /// Pivots below this share of the largest diagonal entry of the matrix
 /// mean the matrix is not positive definite to working precision.
 const PIVOT_TOLERANCE: f64 = 1e-14;
@@ -306,16 +310,16 @@ impl BlockLdl {
         if self.parts.len() <= 1 && self.separator.is_empty() {
             // One part (a small system): no threads.
             let mut owed = Vec::new();
-            dispatch!(forward(l, 0..n, 0, b, &mut owed));
-            dispatch!(diagonal(&self.d_inv_t, b));
-            dispatch!(backward(l, (0..n).rev(), 0, b, &[]));
+            forward(l, 0..n, 0, b, &mut owed);
+            diagonal(&self.d_inv_t, b);
+            backward(l, (0..n).rev(), 0, b, &[]);
             return;
         }
         let owed: Vec<Vec<(usize, DVec3)>> = split_rows(&self.parts, b)
             .into_par_iter()
             .map(|(start, end, bs)| {
                 let mut owed = Vec::new();
-                dispatch!(forward(l, start..end, start, bs, &mut owed));
+                forward(l, start..end, start, bs, &mut owed);
                 owed
             })
             .collect();
@@ -323,131 +327,15 @@ impl BlockLdl {
             b[r] -= v;
         }
         let mut none = Vec::new();
-        dispatch!(forward(l, self.separator.iter().copied(), 0, b, &mut none));
-        dispatch!(diagonal(&self.d_inv_t, b));
-        dispatch!(backward(l, self.separator.iter().rev().copied(), 0, b, &[]));
+        forward(l, self.separator.iter().copied(), 0, b, &mut none);
+        diagonal(&self.d_inv_t, b);
+        backward(l, self.separator.iter().rev().copied(), 0, b, &[]);
         let done: Vec<DVec3> = b.to_vec();
         split_rows(&self.parts, b)
             .into_par_iter()
             .for_each(|(start, end, bs)| {
-                dispatch!(backward(l, (start..end).rev(), start, bs, &done));
+                backward(l, (start..end).rev(), start, bs, &done);
             });
-    }
-}
-
-/// The strict lower triangle of a factor, by block column.
-#[derive(Clone, Copy)]
-struct Lower<'a> {
-    lp: &'a [usize],
-    li: &'a [u32],
-    lx: &'a [DMat3],
-}
-
-/// Calls a pass compiled for AVX2 and FMA where the CPU has them (the
-/// same operations in the same order, so the same bits: only the vector
-/// width differs), else its portable build.
-macro_rules! dispatch {
-    ($f:ident($($arg:expr),*)) => {{
-        #[cfg(target_arch = "x86_64")]
-        if wide_vectors() {
-            // SAFETY: the CPU has AVX2 and FMA (checked at run time).
-            unsafe { wide::$f($($arg),*) }
-        } else {
-            $f($($arg),*)
-        }
-        #[cfg(not(target_arch = "x86_64"))]
-        $f($($arg),*)
-    }};
-}
-use dispatch;
-
-/// The solve's passes compiled for AVX2 and FMA.
-#[cfg(target_arch = "x86_64")]
-mod wide {
-    use super::{Block4, DVec3, Lower};
-
-    #[target_feature(enable = "avx2,fma")]
-    pub(super) unsafe fn forward(
-        l: Lower,
-        cols: impl Iterator<Item = usize>,
-        offset: usize,
-        b: &mut [DVec3],
-        owed: &mut Vec<(usize, DVec3)>,
-    ) {
-        super::forward(l, cols, offset, b, owed);
-    }
-
-    #[target_feature(enable = "avx2,fma")]
-    pub(super) unsafe fn diagonal(d_inv_t: &[Block4], b: &mut [DVec3]) {
-        super::diagonal(d_inv_t, b);
-    }
-
-    #[target_feature(enable = "avx2,fma")]
-    pub(super) unsafe fn backward(
-        l: Lower,
-        cols: impl Iterator<Item = usize>,
-        offset: usize,
-        b: &mut [DVec3],
-        done: &[DVec3],
-    ) {
-        super::backward(l, cols, offset, b, done);
-    }
-}
-
-/// The forward pass `b -= L b` over the block columns `cols` of rows `b`
-/// starting at row `offset`: rows past the slice's end are owed, pushed
-/// on `owed`, to be paid by the caller.
-#[inline(always)]
-fn forward(
-    l: Lower,
-    cols: impl Iterator<Item = usize>,
-    offset: usize,
-    b: &mut [DVec3],
-    owed: &mut Vec<(usize, DVec3)>,
-) {
-    let end = offset + b.len();
-    for j in cols {
-        let bj = b[j - offset];
-        for p in l.lp[j]..l.lp[j + 1] {
-            let r = l.li[p] as usize;
-            let lb = Block4::from_mat(&l.lx[p]);
-            if r < end {
-                b[r - offset] -= lb.mul_vec(bj);
-            } else {
-                owed.push((r, lb.mul_vec(bj)));
-            }
-        }
-    }
-}
-
-/// `b = D^-1 b`.
-#[inline(always)]
-fn diagonal(d_inv_t: &[Block4], b: &mut [DVec3]) {
-    for (bj, d) in b.iter_mut().zip(d_inv_t) {
-        *bj = d.transpose_mul_vec(*bj);
-    }
-}
-
-/// The backward pass `b -= L^T b` over the block columns `cols` (in
-/// reverse order) of rows `b` starting at row `offset`; rows past the
-/// slice's end are read from `done`.
-#[inline(always)]
-fn backward(
-    l: Lower,
-    cols: impl Iterator<Item = usize>,
-    offset: usize,
-    b: &mut [DVec3],
-    done: &[DVec3],
-) {
-    let end = offset + b.len();
-    for j in cols {
-        let mut bj = b[j - offset];
-        for p in l.lp[j]..l.lp[j + 1] {
-            let r = l.li[p] as usize;
-            let br = if r < end { b[r - offset] } else { done[r] };
-            bj -= Block4::from_mat(&l.lx[p]).transpose_mul_vec(br);
-        }
-        b[j - offset] = bj;
     }
 }
 
