@@ -211,9 +211,10 @@ impl LeafSet {
         &mut self.motion[id.index()]
     }
 
-    /// The water of leaf `id` and its maps, the maps to change.
-    pub(crate) fn water_and_maps_mut(&mut self, id: LeafId) -> (&LeafWater, &mut LeafMaps) {
-        (&self.water[id.index()], &mut self.maps[id.index()])
+    /// Every leaf, its water and its maps, the maps to change, in id
+    /// order.
+    pub(crate) fn with_maps_mut(&mut self) -> (&[Leaf], &[LeafWater], &mut [LeafMaps]) {
+        (&self.leaves, &self.water, &mut self.maps)
     }
 }
 

@@ -323,15 +323,22 @@ impl World {
     /// water costs: dry leaves are skipped.
     pub fn update_maps(&mut self) {
         let mut clock = StageClock::start();
+        use rayon::prelude::*;
         let now = self.time();
-        for id in self.leaves.ids() {
-            let template = &self.templates[self.leaves[id].template];
-            let (water, maps) = self.leaves.water_and_maps_mut(id);
-            if water.drops.is_empty() && !water.has_traces() && maps.tile_count() == 0 {
-                continue;
-            }
-            maps.update(water, template, &self.params.water, now);
-        }
+        // Each leaf's maps from its own water alone: in parallel, with the
+        // same result on any number of threads.
+        let (templates, params) = (&self.templates, &self.params.water);
+        let (leaves, waters, maps) = self.leaves.with_maps_mut();
+        leaves
+            .par_iter()
+            .zip(waters)
+            .zip(maps)
+            .for_each(|((leaf, water), maps)| {
+                if water.drops.is_empty() && !water.has_traces() && maps.tile_count() == 0 {
+                    return;
+                }
+                maps.update(water, &templates[leaf.template], params, now);
+            });
         clock.lap(&mut self.timings.maps);
     }
 
