@@ -206,9 +206,12 @@ impl LeafSet {
         self.caught[id.index()] += 1;
     }
 
-    /// The filter of leaf `id`'s motion, to feed.
-    pub(crate) fn motion_mut(&mut self, id: LeafId) -> &mut LeafMotionFilter {
-        &mut self.motion[id.index()]
+    /// Every leaf, its water and its motion filter, the last two to
+    /// change, in id order.
+    pub(crate) fn with_water_mut(
+        &mut self,
+    ) -> (&[Leaf], &mut [LeafWater], &mut [LeafMotionFilter]) {
+        (&self.leaves, &mut self.water, &mut self.motion)
     }
 
     /// Every leaf, its water and its maps, the maps to change, in id

@@ -31,6 +31,18 @@ impl StageClock {
     }
 }
 
+/// What one leaf's water step hands back to the world.
+struct LeafWaterStep {
+    merges: u64,
+    drips: u64,
+    shed: u64,
+    /// The leaf's largest hanging mass after the step, kg.
+    hanging: f64,
+    /// The drops that left it: where, how fast, how much (m^3).
+    released: Vec<(DVec3, DVec3, f64)>,
+    plate: WetPlate,
+}
+
 /// A wet leaf as the water stage saw it, which the forces stage uses too
 /// (the nodes do not move between the two).
 struct WetPlate {
@@ -203,62 +215,81 @@ impl World {
     /// that leave fall as rain again. Returns the wet leaves' plates for
     /// stage 5.
     fn step_water(&mut self, now: f64, dt: f64) -> Result<Vec<WetPlate>, WorldError> {
+        use rayon::prelude::*;
+        let gravity = self.params.gravity;
+        let (rods, templates, params) = (&self.rods, &self.templates, &self.params);
+        let (leaves, waters, motions) = self.leaves.with_water_mut();
+        // Each leaf's water in its own frame, in parallel (a leaf's step
+        // reads only its own water and the rods), then the results in
+        // leaf order: the same on any number of threads.
+        let steps: Vec<Result<Option<LeafWaterStep>, WorldError>> = leaves
+            .par_iter()
+            .zip(waters)
+            .zip(motions)
+            .enumerate()
+            .map(|(k, ((leaf, water), motion))| {
+                if water.drops.is_empty() {
+                    motion.reset();
+                    return Ok(None);
+                }
+                let frame = leaf.frame(rods);
+                let inverse = frame.rotation.inverse();
+                let mut nodes = leaf.nodes.to_vec();
+                nodes.extend_from_slice(&rods.ring_nodes(leaf.ring)?);
+                let Some(patch) = RigidPatch::new(rods, &nodes)? else {
+                    return Ok(None);
+                };
+                let (c, v, w) = patch.rigid_motion(rods);
+                let v_origin = v + w.cross(frame.origin - c);
+                let motion = motion.update(v_origin, w, inverse, dt, params.water.response_time);
+                let mut out: Vec<Released> = Vec::new();
+                let counts = water.step(
+                    &templates[leaf.template],
+                    &params.water,
+                    params.retention,
+                    inverse * gravity,
+                    &motion,
+                    dt,
+                    now,
+                    &mut out,
+                );
+                let released = out
+                    .into_iter()
+                    .map(|r| {
+                        let point = frame.transform_point(r.local);
+                        let velocity = patch.velocity_at(rods, point);
+                        (
+                            release_point(&r, &frame, gravity, &motion),
+                            velocity,
+                            r.volume,
+                        )
+                    })
+                    .collect();
+                Ok(Some(LeafWaterStep {
+                    merges: counts.merges,
+                    drips: counts.drips,
+                    shed: counts.shed,
+                    hanging: water.largest_hanging_mass(),
+                    released,
+                    plate: WetPlate {
+                        leaf: LeafId::new(k),
+                        frame,
+                        patch,
+                        motion,
+                    },
+                }))
+            })
+            .collect();
         let mut released = Vec::new();
         let mut plates = Vec::new();
-        let gravity = self.params.gravity;
-        for id in self.leaves.ids() {
-            if self.leaves.water(id).drops.is_empty() {
-                self.leaves.motion_mut(id).reset();
-                continue;
-            }
-            let frame = self.leaves[id].frame(&self.rods);
-            let inverse = frame.rotation.inverse();
-            let nodes = self.leaf_patch_nodes(id)?;
-            let Some(patch) = RigidPatch::new(&self.rods, &nodes)? else {
-                continue;
-            };
-            let (c, v, w) = patch.rigid_motion(&self.rods);
-            let v_origin = v + w.cross(frame.origin - c);
-            let motion = self.leaves.motion_mut(id).update(
-                v_origin,
-                w,
-                inverse,
-                dt,
-                self.params.water.response_time,
-            );
-            let template = &self.templates[self.leaves[id].template];
-            let mut out: Vec<Released> = Vec::new();
-            let counts = self.leaves.water_mut(id).step(
-                template,
-                &self.params.water,
-                self.params.retention,
-                inverse * gravity,
-                &motion,
-                dt,
-                now,
-                &mut out,
-            );
-            self.events.merges += counts.merges;
-            self.events.drips += counts.drips;
-            self.events.shed += counts.shed;
-            self.largest_hanging_mass = self
-                .largest_hanging_mass
-                .max(self.leaves.water(id).largest_hanging_mass());
-            for r in out {
-                let point = frame.transform_point(r.local);
-                let velocity = patch.velocity_at(&self.rods, point);
-                released.push((
-                    release_point(&r, &frame, gravity, &motion),
-                    velocity,
-                    r.volume,
-                ));
-            }
-            plates.push(WetPlate {
-                leaf: id,
-                frame,
-                patch,
-                motion,
-            });
+        for step in steps {
+            let Some(step) = step? else { continue };
+            self.events.merges += step.merges;
+            self.events.drips += step.drips;
+            self.events.shed += step.shed;
+            self.largest_hanging_mass = self.largest_hanging_mass.max(step.hanging);
+            released.extend(step.released);
+            plates.push(step.plate);
         }
         for (p, v, volume) in released {
             self.rain.release(p, v, volume);
