@@ -61,6 +61,11 @@
 //!   steps. Only the linearisation's stability function enters the step:
 //!   no stage vector is ever a state, so ROS2 proper's blow-up cannot
 //!   occur.
+//!   A Rosenbrock method of order 3 on nonlinear forces with the same
+//!   stability function, its stages' forces evaluated away from the
+//!   step's start, damped the cantilever ten times less at 2 steps a
+//!   frame but blew up on the branch scenes as ROS2 proper did
+//!   (docs/rod-model.md).
 //!
 //! Every implicit system keeps the springs' exact geometric stiffness `k
 //! (1 - l0 / l) (I - n n^T)`, negative across a compressed spring, down to
