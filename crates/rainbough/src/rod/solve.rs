@@ -496,7 +496,7 @@ fn factor_row(sh: &Shared, part: &mut Part, k: usize) -> Result<(), NotPositiveD
         let end = start + part.lnz[i - o];
         let y = &mut part.y;
         for (&r, l) in part.li[start..end].iter().zip(&part.lx[start..end]) {
-            y[r as usize - o].sub_product(&Block4::from_mat(l), &yi);
+            y[r as usize - o].sub_mat_product(l, &yi);
         }
         // L_ki = Y_i^T D_i^-1, and D_k -= L_ki Y_i.
         let l_ki = part.d_inv_t[i - o].product(&yi).transpose();
@@ -577,12 +577,18 @@ impl Block4 {
         }
     }
 
-    /// `self v`.
+    /// `self -= a b` as [`Self::sub_product`] with `a` packed (the same
+    /// operations on the three lanes it has; the fourth stays as it is,
+    /// zero, as `sub_product` leaves it).
     #[inline(always)]
-    fn mul_vec(&self, v: DVec3) -> DVec3 {
-        let a = &self.0;
-        let r = |i: usize| a[0][i] * v.x + a[1][i] * v.y + a[2][i] * v.z;
-        DVec3::new(r(0), r(1), r(2))
+    fn sub_mat_product(&mut self, a: &DMat3, b: &Self) {
+        let (a0, a1, a2) = (a.x_axis, a.y_axis, a.z_axis);
+        for (c, bj) in self.0.iter_mut().zip(&b.0) {
+            let (x, y, z) = (bj[0], bj[1], bj[2]);
+            c[0] = (-a2.x).mul_add(z, (-a1.x).mul_add(y, (-a0.x).mul_add(x, c[0])));
+            c[1] = (-a2.y).mul_add(z, (-a1.y).mul_add(y, (-a0.y).mul_add(x, c[1])));
+            c[2] = (-a2.z).mul_add(z, (-a1.z).mul_add(y, (-a0.z).mul_add(x, c[2])));
+        }
     }
 
     /// `self^T v`.

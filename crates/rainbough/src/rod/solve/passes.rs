@@ -107,12 +107,13 @@ fn forward_pass(
     for j in cols {
         let bj = b[j - offset];
         for p in l.lp[j]..l.lp[j + 1] {
+            // glam's products sum in Block4's order: the same bits.
             let r = l.li[p] as usize;
-            let lb = Block4::from_mat(&l.lx[p]);
+            let v = l.lx[p].mul_vec3(bj);
             if r < end {
-                b[r - offset] -= lb.mul_vec(bj);
+                b[r - offset] -= v;
             } else {
-                owed.push((r, lb.mul_vec(bj)));
+                owed.push((r, v));
             }
         }
     }
@@ -139,7 +140,7 @@ fn backward_pass(
         for p in l.lp[j]..l.lp[j + 1] {
             let r = l.li[p] as usize;
             let br = if r < end { b[r - offset] } else { done[r] };
-            bj -= Block4::from_mat(&l.lx[p]).transpose_mul_vec(br);
+            bj -= l.lx[p].mul_transpose_vec3(br);
         }
         b[j - offset] = bj;
     }
