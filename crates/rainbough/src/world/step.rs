@@ -10,7 +10,8 @@ use super::{ImpactEvent, World, WorldError};
 use crate::collide::Hit;
 use crate::collide::Target;
 use crate::collide::impact::{ImpactTransfer, RigidPatch, impact};
-use crate::rod::{Frame, NodeId, RodError};
+use crate::leaf::Leaf;
+use crate::rod::{Frame, NodeId, RodError, RodSystem};
 use crate::skeleton::skin::ring_motions;
 use crate::water::{LeafMotion, LeafWater, Released, WATER_DENSITY, release_point};
 
@@ -221,7 +222,9 @@ impl World {
         let (leaves, waters, motions) = self.leaves.with_water_mut();
         // Each leaf's water in its own frame, in parallel (a leaf's step
         // reads only its own water and the rods), then the results in
-        // leaf order: the same on any number of threads.
+        // leaf order: the same on any number of threads. On an error
+        // (the first in leaf order is returned) the leaves after the
+        // failing one have stepped too; the world stops there.
         let steps: Vec<Result<Option<LeafWaterStep>, WorldError>> = leaves
             .par_iter()
             .zip(waters)
@@ -234,8 +237,7 @@ impl World {
                 }
                 let frame = leaf.frame(rods);
                 let inverse = frame.rotation.inverse();
-                let mut nodes = leaf.nodes.to_vec();
-                nodes.extend_from_slice(&rods.ring_nodes(leaf.ring)?);
+                let nodes = patch_nodes(rods, leaf)?;
                 let Some(patch) = RigidPatch::new(rods, &nodes)? else {
                     return Ok(None);
                 };
@@ -376,10 +378,7 @@ impl World {
     /// The nodes of a leaf and of its petiole's tip ring, which move as
     /// one plate.
     fn leaf_patch_nodes(&self, leaf: LeafId) -> Result<Vec<NodeId>, RodError> {
-        let l = &self.leaves[leaf];
-        let mut nodes = l.nodes.to_vec();
-        nodes.extend_from_slice(&self.rods.ring_nodes(l.ring)?);
-        Ok(nodes)
+        patch_nodes(&self.rods, &self.leaves[leaf])
     }
 
     /// The rod nodes under a hit: the leaf's plate, or the nodes of the
@@ -404,4 +403,12 @@ impl World {
             }
         }
     }
+}
+
+/// The nodes of `leaf` and of its petiole's tip ring, which move as one
+/// plate.
+fn patch_nodes(rods: &RodSystem, leaf: &Leaf) -> Result<Vec<NodeId>, RodError> {
+    let mut nodes = leaf.nodes.to_vec();
+    nodes.extend_from_slice(&rods.ring_nodes(leaf.ring)?);
+    Ok(nodes)
 }

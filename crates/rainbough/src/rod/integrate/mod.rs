@@ -62,9 +62,9 @@
 //!   no stage vector is ever a state, so ROS2 proper's blow-up cannot
 //!   occur.
 //!   A Rosenbrock method of order 3 on nonlinear forces with the same
-//!   stability function, its stages' forces evaluated away from the
-//!   step's start, damped the cantilever ten times less at 2 steps a
-//!   frame but blew up on the branch scenes as ROS2 proper did
+//!   stability function, its second and third stages' forces evaluated
+//!   away from the step's start, damped the cantilever 12 times less at 2
+//!   steps a frame but blew up on the branch scenes as ROS2 proper did
 //!   (docs/rod-model.md).
 //!
 //! Every implicit system keeps the springs' exact geometric stiffness `k

@@ -44,9 +44,9 @@ pub(super) fn diagonal(d_inv_t: &[Block4], b: &mut [DVec3]) {
     diagonal_pass(d_inv_t, b);
 }
 
-/// The backward pass `b -= L^T b` over the block columns `cols` (in
-/// reverse order) of rows `b` starting at row `offset`; rows past the
-/// slice's end are read from `done`.
+/// The backward pass `b -= L^T b` over the block columns `cols`, which
+/// the caller gives in reverse order, of rows `b` starting at row
+/// `offset`; rows past the slice's end are read from `done`.
 pub(super) fn backward(
     l: Lower,
     cols: impl Iterator<Item = usize>,
@@ -107,7 +107,8 @@ fn forward_pass(
     for j in cols {
         let bj = b[j - offset];
         for p in l.lp[j]..l.lp[j + 1] {
-            // glam's products sum in Block4's order: the same bits.
+            // glam's product sums `(x_axis x + y_axis y) + z_axis z`, as
+            // the padded blocks' product did: the same bits.
             let r = l.li[p] as usize;
             let v = l.lx[p].mul_vec3(bj);
             if r < end {
