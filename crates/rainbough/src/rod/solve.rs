@@ -33,9 +33,10 @@ const PIVOT_TOLERANCE: f64 = 1e-14;
 pub struct BlockLdl {
     n: usize,
     lp: Vec<usize>,
-    /// `L` by block column: rows `li[lp[j]..lp[j + 1]]` (32-bit, and the
-    /// blocks packed as `DMat3`, 76 bytes an entry rather than 104, as
-    /// the solves stream `L` twice each), values `lx`.
+    /// `L` by block column `j`: its block rows `li[lp[j]..lp[j + 1]]` and
+    /// blocks `lx[..]`, packed (32-bit rows, `DMat3` blocks: 76 bytes an
+    /// entry, where four-lane blocks and 64-bit rows took 104), since
+    /// every solve streams `L` twice.
     li: Vec<u32>,
     lx: Vec<DMat3>,
     /// `D^-1` per block column, transposed (a symmetric matrix's inverse

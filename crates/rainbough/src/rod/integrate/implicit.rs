@@ -347,9 +347,9 @@ impl RodSystem {
     /// the exact Jacobian, whose error would otherwise damp the ringing by
     /// a share that grows with the step (the `single-leaf` leaf's flapping
     /// under ROS34 at 1/60 s: a damping ratio of 0.94 with it dropped
-    /// under compression, 0.036 with it, 0.030 at 0.2 ms); where that system is not positive
-    /// definite (a strongly compressed spring), again with it only under
-    /// tension, which is positive definite at any step. Returns the
+    /// under compression, 0.036 with it, 0.030 at 0.2 ms); where that
+    /// system is not positive definite (a strongly compressed spring),
+    /// again with it only under tension, which is positive definite at any step. Returns the
     /// largest strain at this state, as [`Self::assemble`] does.
     pub(super) fn linearise(
         &mut self,

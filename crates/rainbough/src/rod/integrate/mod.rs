@@ -52,12 +52,12 @@
 //!   0.23 (Hairer and Wanner, Solving ODEs II, section IV.6). The step
 //!   never evaluates the forces away from its start, so on nonlinear
 //!   forces it is second order, as ROS2 is; only its stability function,
-//!   which rules the ringing, is third order. One
-//!   factorisation and four solves a step; the stages after the first
-//!   need no stiffness products. An 8 Hz cantilever keeps its frequency
-//!   within 0.3 % of beam theory at 2 steps a frame with a damping ratio
-//!   of 0.006, where ROS2 at 2 steps is 2.6 % off; a 15 Hz mode, by the linear analysis, is
-//!   0.6 % off with 0.003 of damping ratio, against ROS2's 2.4 % at 4
+//!   which rules the ringing, is third order. One factorisation and four
+//!   solves a step; the stages after the first need no stiffness
+//!   products. An 8 Hz cantilever keeps its frequency within 0.3 % of
+//!   beam theory at 2 steps a frame with a damping ratio of 0.006, where
+//!   ROS2 at 2 steps is 2.6 % off; a 15 Hz mode, by the linear analysis,
+//!   is 0.6 % off with 0.003 of damping ratio, against ROS2's 2.4 % at 4
 //!   steps. Only the linearisation's stability function enters the step:
 //!   no stage vector is ever a state, so ROS2 proper's blow-up cannot
 //!   occur.
