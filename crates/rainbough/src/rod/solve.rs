@@ -58,6 +58,9 @@ pub struct BlockLdl {
     // scratch
     lnz: Vec<usize>,
     y: Vec<Block4>,
+    /// The separator's rows after its backward pass, for the parts'
+    /// (the other rows are stale).
+    done: Vec<DVec3>,
 }
 
 /// Systems smaller than this many blocks are not split: the threads'
@@ -204,6 +207,7 @@ impl BlockLdl {
             rows,
             lnz,
             y: vec![Block4::ZERO; n],
+            done: Vec::new(),
         }
     }
 
@@ -225,12 +229,23 @@ impl BlockLdl {
         for k in 0..self.n {
             // Block column k, last block is the diagonal.
             if let Some(m) = bx[bp[k]..bp[k + 1]].last() {
-                max_diag = max_diag
-                    .max(m.x_axis.x.abs())
-                    .max(m.y_axis.y.abs())
-                    .max(m.z_axis.z.abs());
+                max_diag = max_abs_diagonal(max_diag, m);
             }
         }
+        self.factor_scaled(bp, bi, bx, max_diag)
+    }
+
+    /// [`Self::factor`] with the largest magnitude on the diagonal of `bx`
+    /// given ([`max_abs_diagonal`] over the diagonal blocks, in any
+    /// order), as an assembly that has just written those blocks finds it
+    /// without reading them again: the pivots' tolerance is relative to it.
+    pub fn factor_scaled(
+        &mut self,
+        bp: &[usize],
+        bi: &[usize],
+        bx: &[DMat3],
+        max_diag: f64,
+    ) -> Result<(), NotPositiveDefinite> {
         let BlockLdl {
             n,
             lp,
@@ -243,6 +258,7 @@ impl BlockLdl {
             separator,
             lnz,
             y,
+            ..
         } = self;
         let shared = Shared {
             lp,
@@ -299,8 +315,11 @@ impl BlockLdl {
 
     /// Solves `L D L^T x = b` in place: the forward pass of the parts in
     /// parallel, each keeping what it owes its separator's rows, which are
-    /// paid in part order; the backward pass of the separator first.
-    pub fn solve(&self, b: &mut [DVec3]) {
+    /// paid in part order, and then taking its own rows through `D^-1`
+    /// (they owe nothing more by then); the separator's forward pass,
+    /// diagonal and backward pass; the backward pass of the parts in
+    /// parallel, reading the separator's rows from a copy of them.
+    pub fn solve(&mut self, b: &mut [DVec3]) {
         use rayon::prelude::*;
         let n = self.n;
         let l = Lower {
@@ -308,11 +327,12 @@ impl BlockLdl {
             li: &self.li,
             lx: &self.lx,
         };
+        let d_inv_t = &self.d_inv_t[..];
         if self.parts.len() <= 1 && self.separator.is_empty() {
             // One part (a small system): no threads.
             let mut owed = Vec::new();
             forward(l, 0..n, 0, b, &mut owed);
-            diagonal(&self.d_inv_t, b);
+            diagonal(d_inv_t, b);
             backward(l, (0..n).rev(), 0, b, &[]);
             return;
         }
@@ -321,6 +341,7 @@ impl BlockLdl {
             .map(|(start, end, bs)| {
                 let mut owed = Vec::new();
                 forward(l, start..end, start, bs, &mut owed);
+                diagonal(&d_inv_t[start..end], bs);
                 owed
             })
             .collect();
@@ -329,15 +350,34 @@ impl BlockLdl {
         }
         let mut none = Vec::new();
         forward(l, self.separator.iter().copied(), 0, b, &mut none);
-        diagonal(&self.d_inv_t, b);
+        for &k in &self.separator {
+            diagonal(&d_inv_t[k..=k], &mut b[k..=k]);
+        }
         backward(l, self.separator.iter().rev().copied(), 0, b, &[]);
-        let done: Vec<DVec3> = b.to_vec();
+        // The parts read only the separator's rows (their columns' rows
+        // are in the part or among its ancestors).
+        let done = &mut self.done;
+        done.resize(n, DVec3::ZERO);
+        for &k in &self.separator {
+            done[k] = b[k];
+        }
+        let done = &self.done[..];
         split_rows(&self.parts, b)
             .into_par_iter()
             .for_each(|(start, end, bs)| {
-                backward(l, (start..end).rev(), start, bs, &done);
+                backward(l, (start..end).rev(), start, bs, done);
             });
     }
+}
+
+/// The larger of `max` and the magnitudes on the diagonal of `m`
+/// (`f64::max`, so the largest over a set of blocks does not depend on
+/// their order).
+#[inline]
+pub(crate) fn max_abs_diagonal(max: f64, m: &DMat3) -> f64 {
+    max.max(m.x_axis.x.abs())
+        .max(m.y_axis.y.abs())
+        .max(m.z_axis.z.abs())
 }
 
 /// Splits the elimination tree `parent` into independent subtrees that

@@ -91,19 +91,28 @@ impl SpringSet {
     /// into `out`. The squared lengths come first, then the square roots
     /// and reciprocals in a pass of their own over contiguous memory, so
     /// that they run in vector registers and overlap instead of each
-    /// waiting for the last.
+    /// waiting for the last. Large sets go in chunks on the threads (each
+    /// spring's arithmetic is its own, so the bits do not depend on them).
     pub(crate) fn lengths(&self, x: &[DVec3], out: &mut Vec<[f64; 2]>) {
-        out.clear();
-        out.extend(
-            self.a
-                .iter()
-                .zip(&self.b)
-                .map(|(&a, &b)| [(x[b as usize] - x[a as usize]).length_squared(), 0.0]),
-        );
-        for o in out.iter_mut() {
-            let l = o[0].sqrt();
-            *o = [l, 1.0 / l];
+        use rayon::prelude::*;
+        let chunk = |a: &[u32], b: &[u32], out: &mut [[f64; 2]]| {
+            for ((o, &a), &b) in out.iter_mut().zip(a).zip(b) {
+                *o = [(x[b as usize] - x[a as usize]).length_squared(), 0.0];
+            }
+            for o in out.iter_mut() {
+                let l = o[0].sqrt();
+                *o = [l, 1.0 / l];
+            }
+        };
+        out.resize(self.a.len(), [0.0; 2]);
+        if self.a.len() < 2 * LENGTHS_CHUNK {
+            chunk(&self.a, &self.b, out);
+            return;
         }
+        out.par_chunks_mut(LENGTHS_CHUNK)
+            .zip(self.a.par_chunks(LENGTHS_CHUNK))
+            .zip(self.b.par_chunks(LENGTHS_CHUNK))
+            .for_each(|((out, a), b)| chunk(a, b, out));
     }
 
     /// [`Self::lengths`], and the largest strain `|l - l0| / l0` met (NaN
@@ -253,6 +262,10 @@ impl SpringSet {
 pub(crate) fn max_keeping_nan(a: f64, b: f64) -> f64 {
     if b > a || b.is_nan() { b } else { a }
 }
+
+/// Springs a thread takes at a time in [`SpringSet::lengths`]; sets of
+/// fewer than twice as many are done on the calling thread.
+const LENGTHS_CHUNK: usize = 8192;
 
 /// How far past its compression in the modelled shape a spring keeps its
 /// exact geometric stiffness in the implicit steps

@@ -3,7 +3,7 @@
 
 use glam::{DMat3, DVec3};
 
-use crate::rod::solve::{BlockLdl, Ranges, split_rows};
+use crate::rod::solve::{BlockLdl, Ranges, max_abs_diagonal, split_rows};
 use crate::rod::springs::{Geometric, SpringTerms, max_keeping_nan};
 use crate::rod::{RodError, RodRoot, RodSystem};
 
@@ -30,7 +30,7 @@ pub(super) struct Implicit {
     other_springs: Vec<SpringSlots>,
     /// Each spring's unit direction at the last assembly, in the order of
     /// `part_springs` and `other_springs`, for the dashpots' products of
-    /// [`RodSystem::rosenbrock_rhs`].
+    /// [`RodSystem::add_rosenbrock_dashpots`].
     part_directions: Vec<Vec<DVec3>>,
     other_directions: Vec<DVec3>,
     /// The ranges of `bx` of the columns in no part.
@@ -47,6 +47,9 @@ pub(super) struct Implicit {
     /// ([`SpringSet::geometric_floors`](crate::rod::springs::SpringSet::geometric_floors));
     /// empty until first needed and after the rest lengths change.
     floors: Vec<f64>,
+    /// The largest magnitude on the diagonal of `bx` at the last assembly,
+    /// for the factorisation's pivot tolerance.
+    max_diag: f64,
 }
 
 const NONE: usize = usize::MAX;
@@ -291,6 +294,7 @@ impl Implicit {
             rhs: vec![DVec3::ZERO; nb],
             geometric: Geometric::Full,
             floors: Vec::new(),
+            max_diag: 0.0,
         }
     }
 }
@@ -362,12 +366,19 @@ impl RodSystem {
         }
         sys.geometric = Geometric::Full;
         let strain = self.assemble(sys, c, d);
-        if sys.ldl.factor(&sys.bp, &sys.bi, &sys.bx).is_ok() {
+        if sys
+            .ldl
+            .factor_scaled(&sys.bp, &sys.bi, &sys.bx, sys.max_diag)
+            .is_ok()
+        {
             return Ok(strain);
         }
         sys.geometric = Geometric::TensionOnly;
         let again = self.assemble(sys, c, d);
-        if let Err(e) = sys.ldl.factor(&sys.bp, &sys.bi, &sys.bx) {
+        if let Err(e) = sys
+            .ldl
+            .factor_scaled(&sys.bp, &sys.bi, &sys.bx, sys.max_diag)
+        {
             return Err(RodError::Unstable {
                 time: self.time,
                 reason: format!(
@@ -497,6 +508,7 @@ impl RodSystem {
         };
         assemble(other_springs, other_directions, &mut all);
         self.scratch_lengths = lengths;
+        let mut max_diag = 0.0f64;
         for (blk, &i) in sys.block_node.iter().enumerate() {
             let m = self.masses[i];
             let diag = m * (1.0 + c * self.mass_damping[i])
@@ -504,8 +516,10 @@ impl RodSystem {
                 + c * self.back_damping[i];
             let slot = sys.diag_slot[blk];
             sys.bx[slot] += DMat3::from_diagonal(DVec3::splat(diag));
+            max_diag = max_abs_diagonal(max_diag, &sys.bx[slot]);
             sys.rhs[blk] += c * (sys.forces[blk] - self.back_stiffness[i] * d[i]);
         }
+        sys.max_diag = max_diag;
         start_strain
     }
 
@@ -561,24 +575,19 @@ impl RodSystem {
         }
     }
 
-    /// The right-hand side of a Rosenbrock stage after the first, into
-    /// `sys.rhs`, by block, without the springs' stiffness: where the last
-    /// solve gave `A sigma = rho` (`A = M + c D + c^2 K` of the last
-    /// [`Self::linearise`]) with `rho = c M r_v - c^2 K r_x`, the next
-    /// stage solves for `u = (r_x + sigma, sigma / c)`, whose right-hand
-    /// side `c M u_v - c^2 K u_x` is, as `c^2 K sigma = rho - M sigma - c
-    /// D sigma`, `2 M sigma - c M r_v + c D sigma`. `carry` holds `c M
-    /// r_v` by block (`c f` after the first stage, `M sigma` of the solve
-    /// before after the others). `D` is the mass damping, the back
-    /// dashpots and the springs' dashpots along their directions at the
-    /// assembly; the state must still be the assembly's.
-    pub(super) fn rosenbrock_rhs(
-        &self,
-        sys: &mut Implicit,
-        c: f64,
-        sigma: &[DVec3],
-        carry: &[DVec3],
-    ) {
+    /// The springs' dashpots of the right-hand side of a Rosenbrock stage
+    /// after the first, added to `sys.rhs`, by block, which holds the rest
+    /// already. Where the last solve gave `A sigma = rho` (`A = M + c D +
+    /// c^2 K` of the last [`Self::linearise`]) with `rho = c M r_v - c^2 K
+    /// r_x`, the next stage solves for `u = (r_x + sigma, sigma / c)`,
+    /// whose right-hand side `c M u_v - c^2 K u_x` is, as `c^2 K sigma =
+    /// rho - M sigma - c D sigma`, `2 M sigma - c M r_v + c D sigma`: no
+    /// stiffness product. The caller puts `(2 M + c D_node) sigma - c M
+    /// r_v` in `sys.rhs` (`D_node` the mass damping and back dashpots);
+    /// this adds `c D sigma` of the springs' dashpots along their
+    /// directions at the assembly; the state must still be the
+    /// assembly's.
+    pub(super) fn add_rosenbrock_dashpots(&self, sys: &mut Implicit, c: f64, sigma: &[DVec3]) {
         use rayon::prelude::*;
         let damping = &self.springs.damping;
         // The springs' dashpots of `list`, `c D sigma`, into `rhs`, whose
@@ -605,11 +614,6 @@ impl RodSystem {
                 }
             }
         };
-        for (blk, &i) in sys.block_node.iter().enumerate() {
-            let m = self.masses[i];
-            let diagonal = m * self.mass_damping[i] + self.back_damping[i];
-            sys.rhs[blk] = (2.0 * m + c * diagonal) * sigma[blk] - carry[blk];
-        }
         let mut views = split_rows(sys.ldl.parts(), &mut sys.rhs);
         if views.len() > 1 {
             views

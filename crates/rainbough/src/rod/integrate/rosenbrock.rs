@@ -170,7 +170,7 @@ impl RodSystem {
     /// for `sigma = c u_v`, and `u_x = r_x + sigma`: one factorisation
     /// serves all four, and the stages after the first find their
     /// right-hand sides from the solve before and the dashpots alone
-    /// ([`RodSystem::rosenbrock_rhs`]).
+    /// ([`RodSystem::add_rosenbrock_dashpots`]).
     pub(super) fn ros34_step(&mut self, h: f64) -> Result<f64, RodError> {
         let beta = ros34_weights(ROS34_GAMMA);
         let c = ROS34_GAMMA * h;
@@ -187,29 +187,40 @@ impl RodSystem {
             carry,
             ..
         } = &mut stage;
-        // u_1 = W^-1 (v, M^-1 f): r_x = v, and c M r_v = c f.
-        sigma.clear();
-        sigma.extend_from_slice(&sys.rhs);
-        carry.clear();
-        carry.extend(sys.forces.iter().map(|f| c * *f));
+        // u_1 = W^-1 (v, M^-1 f): r_x = v, and c M r_v = c f. Each pass
+        // over the blocks after a solve also starts the next stage's
+        // right-hand side, `(2 M + c D_node) sigma - c M r_v`, whose
+        // springs' dashpots [`RodSystem::add_rosenbrock_dashpots`] adds
+        // (the same sums in the same order as in one pass of its own).
+        sigma.resize(sys.rhs.len(), DVec3::ZERO);
+        carry.resize(sys.rhs.len(), DVec3::ZERO);
         for (blk, &i) in sys.block_node.iter().enumerate() {
-            let s = sigma[blk];
+            let s = sys.rhs[blk];
+            sigma[blk] = s;
             u_x[i] = self.velocities[i] + s;
             sum_x[i] = beta[0] * u_x[i];
             sum_v[i] = (beta[0] * inv_c) * s;
+            let m = self.masses[i];
+            let diagonal = m * self.mass_damping[i] + self.back_damping[i];
+            sys.rhs[blk] = (2.0 * m + c * diagonal) * s - c * sys.forces[blk];
+            carry[blk] = m * s;
         }
-        for &b in &beta[1..] {
-            self.rosenbrock_rhs(&mut sys, c, sigma, carry);
-            for (blk, &i) in sys.block_node.iter().enumerate() {
-                carry[blk] = self.masses[i] * sigma[blk];
-            }
+        for (k, &b) in beta.iter().enumerate().skip(1) {
+            self.add_rosenbrock_dashpots(&mut sys, c, sigma);
             sys.solve_again();
-            sigma.copy_from_slice(&sys.rhs);
+            let last = k + 1 == beta.len();
             for (blk, &i) in sys.block_node.iter().enumerate() {
-                let s = sigma[blk];
+                let s = sys.rhs[blk];
+                sigma[blk] = s;
                 u_x[i] += s;
                 sum_x[i] += b * u_x[i];
                 sum_v[i] += (b * inv_c) * s;
+                if !last {
+                    let m = self.masses[i];
+                    let diagonal = m * self.mass_damping[i] + self.back_damping[i];
+                    sys.rhs[blk] = (2.0 * m + c * diagonal) * s - carry[blk];
+                    carry[blk] = m * s;
+                }
             }
         }
         for &i in &sys.block_node {
