@@ -385,8 +385,10 @@ pub(crate) fn max_abs_diagonal(max: f64, m: &DMat3) -> f64 {
 /// parents, so a subtree of `size` nodes rooted at `r` is contiguous when
 /// it is `[r + 1 - size, r]`), with their ancestors as the separator.
 /// Subtrees are kept whole up to an eighth of the system; neighbouring
-/// ones are merged while a part is smaller than a sixteenth. Subtrees
-/// that are not contiguous join the separator.
+/// ones are merged while a part is smaller than a sixteenth. A subtree
+/// that is not contiguous (a rod's upper rings, numbered after the rods
+/// that grow from all of its rings) joins the separator by its root alone,
+/// and its children's subtrees are split in turn.
 fn split_subtrees(parent: &[usize]) -> (Vec<(usize, usize)>, Vec<usize>) {
     let n = parent.len();
     if n < PARALLEL_MIN_BLOCKS {
@@ -402,12 +404,18 @@ fn split_subtrees(parent: &[usize]) -> (Vec<(usize, usize)>, Vec<usize>) {
         }
     }
     let big = n / 8;
-    let in_top = |k: usize| size[k] > big;
+    // Parents come after their children, so each column's parent is
+    // settled before it.
+    let mut in_separator: Vec<bool> = size.iter().map(|&s| s > big).collect();
     let mut subtrees = Vec::new();
-    for k in 0..n {
-        let root_of_part = !in_top(k) && (parent[k] == NONE || in_top(parent[k]));
-        if root_of_part && first[k] + size[k] == k + 1 {
+    for k in (0..n).rev() {
+        if in_separator[k] || !(parent[k] == NONE || in_separator[parent[k]]) {
+            continue;
+        }
+        if first[k] + size[k] == k + 1 {
             subtrees.push((first[k], k + 1));
+        } else {
+            in_separator[k] = true;
         }
     }
     subtrees.sort_unstable();
