@@ -313,15 +313,37 @@ impl BlockLdl {
         Ok(())
     }
 
-    /// Solves `L D L^T x = b` in place: the forward pass of the parts in
-    /// parallel, each keeping what it owes its separator's rows, which are
-    /// paid in part order, and then taking its own rows through `D^-1`
-    /// (they owe nothing more by then); the separator's forward pass,
-    /// diagonal and backward pass; the backward pass of the parts in
-    /// parallel, reading the separator's rows from a copy of them.
+    /// Solves `L D L^T x = b` in place ([`Self::solve_with`] with nothing
+    /// to do around the passes).
     pub fn solve(&mut self, b: &mut [DVec3]) {
+        let mut rows = vec![(); b.len()];
+        self.solve_with(b, &mut rows, |_, _, _, _| {}, |_, _| {}, |_, _, _| {});
+    }
+
+    /// Solves `L D L^T x = b` in place, with work on the rows of `b` fused
+    /// into the solve's passes, so that it runs on the threads without
+    /// passes of its own: the forward pass of the parts in parallel, each
+    /// first handing its rows to `prepare(part, start, rows, by_row)`,
+    /// keeping what it owes its separator's rows, and at the end taking
+    /// its own rows through `D^-1` (they owe nothing more by then); then
+    /// `prepare_separator(b, by_row)`, the debts paid in part order, and
+    /// the separator's forward pass, diagonal and backward pass; the
+    /// backward pass of the parts in parallel, reading the separator's
+    /// rows from a copy of them, each then handing its solved rows to
+    /// `finish(start, rows, by_row_of_them)`; last `finish` for each
+    /// separator row on its own. `by_row` has one entry per row of `b`.
+    /// A system in one part runs the same steps on the calling thread.
+    pub(crate) fn solve_with<S: Send + Sync>(
+        &mut self,
+        b: &mut [DVec3],
+        by_row: &mut [S],
+        prepare: impl Fn(usize, usize, &mut [DVec3], &[S]) + Sync,
+        prepare_separator: impl FnOnce(&mut [DVec3], &[S]),
+        finish: impl Fn(usize, &mut [DVec3], &mut [S]) + Sync,
+    ) {
         use rayon::prelude::*;
         let n = self.n;
+        assert_eq!(by_row.len(), n, "one entry per row");
         let l = Lower {
             lp: &self.lp,
             li: &self.li,
@@ -330,21 +352,28 @@ impl BlockLdl {
         let d_inv_t = &self.d_inv_t[..];
         if self.parts.len() <= 1 && self.separator.is_empty() {
             // One part (a small system): no threads.
+            prepare(0, 0, b, by_row);
+            prepare_separator(b, by_row);
             let mut owed = Vec::new();
             forward(l, 0..n, 0, b, &mut owed);
             diagonal(d_inv_t, b);
             backward(l, (0..n).rev(), 0, b, &[]);
+            finish(0, b, by_row);
             return;
         }
+        let shared = &*by_row;
         let owed: Vec<Vec<(usize, DVec3)>> = split_rows(&self.parts, b)
             .into_par_iter()
-            .map(|(start, end, bs)| {
+            .enumerate()
+            .map(|(part, (start, end, bs))| {
+                prepare(part, start, bs, shared);
                 let mut owed = Vec::new();
                 forward(l, start..end, start, bs, &mut owed);
                 diagonal(&d_inv_t[start..end], bs);
                 owed
             })
             .collect();
+        prepare_separator(b, shared);
         for (r, v) in owed.into_iter().flatten() {
             b[r] -= v;
         }
@@ -364,9 +393,20 @@ impl BlockLdl {
         let done = &self.done[..];
         split_rows(&self.parts, b)
             .into_par_iter()
-            .for_each(|(start, end, bs)| {
+            .zip(split_rows(&self.parts, by_row).into_par_iter())
+            .for_each(|((start, end, bs), (_, _, rows))| {
                 backward(l, (start..end).rev(), start, bs, done);
+                finish(start, bs, rows);
             });
+        for &k in &self.separator {
+            finish(k, &mut b[k..=k], &mut by_row[k..=k]);
+        }
+    }
+
+    /// Whether block row `k` is in one of the parts (not the separator).
+    pub(crate) fn in_part(&self, k: usize) -> bool {
+        let p = self.parts.partition_point(|&(_, end)| end <= k);
+        p < self.parts.len() && self.parts[p].0 <= k
     }
 }
 
@@ -486,10 +526,10 @@ fn split_parts<'a>(
 }
 
 /// Each part's rows of `b`, borrowed apart: `(start, end, rows)`.
-pub(crate) fn split_rows<'a>(
+pub(crate) fn split_rows<'a, T>(
     parts: &[(usize, usize)],
-    b: &'a mut [DVec3],
-) -> Vec<(usize, usize, &'a mut [DVec3])> {
+    b: &'a mut [T],
+) -> Vec<(usize, usize, &'a mut [T])> {
     let mut b = Ranges::new(b);
     parts.iter().map(|&(s, e)| (s, e, b.take(s, e))).collect()
 }

@@ -30,7 +30,7 @@ pub(super) struct Implicit {
     other_springs: Vec<SpringSlots>,
     /// Each spring's unit direction at the last assembly, in the order of
     /// `part_springs` and `other_springs`, for the dashpots' products of
-    /// [`RodSystem::add_rosenbrock_dashpots`].
+    /// [`RodSystem::solve_rosenbrock_stage`].
     part_directions: Vec<Vec<DVec3>>,
     other_directions: Vec<DVec3>,
     /// The ranges of `bx` of the columns in no part.
@@ -114,6 +114,20 @@ impl Implicit {
     pub(super) fn solve_again(&mut self) {
         let mut rhs = std::mem::take(&mut self.rhs);
         self.ldl.solve(&mut rhs);
+        self.rhs = rhs;
+    }
+
+    /// [`Self::solve_again`], then `finish(start, rows, by_row)` on the
+    /// solved rows in the solve's parallel pass
+    /// ([`BlockLdl::solve_with`]).
+    pub(super) fn solve_then<S: Send + Sync>(
+        &mut self,
+        by_row: &mut [S],
+        finish: impl Fn(usize, &mut [DVec3], &mut [S]) + Sync,
+    ) {
+        let mut rhs = std::mem::take(&mut self.rhs);
+        self.ldl
+            .solve_with(&mut rhs, by_row, |_, _, _, _| {}, |_, _| {}, finish);
         self.rhs = rhs;
     }
 
@@ -575,65 +589,106 @@ impl RodSystem {
         }
     }
 
-    /// The springs' dashpots of the right-hand side of a Rosenbrock stage
-    /// after the first, added to `sys.rhs`, by block, which holds the rest
-    /// already. Where the last solve gave `A sigma = rho` (`A = M + c D +
-    /// c^2 K` of the last [`Self::linearise`]) with `rho = c M r_v - c^2 K
-    /// r_x`, the next stage solves for `u = (r_x + sigma, sigma / c)`,
-    /// whose right-hand side `c M u_v - c^2 K u_x` is, as `c^2 K sigma =
-    /// rho - M sigma - c D sigma`, `2 M sigma - c M r_v + c D sigma`: no
-    /// stiffness product. The caller puts `(2 M + c D_node) sigma - c M
-    /// r_v` in `sys.rhs` (`D_node` the mass damping and back dashpots);
-    /// this adds `c D sigma` of the springs' dashpots along their
-    /// directions at the assembly; the state must still be the
-    /// assembly's.
-    pub(super) fn add_rosenbrock_dashpots(&self, sys: &mut Implicit, c: f64, sigma: &[DVec3]) {
-        use rayon::prelude::*;
-        let damping = &self.springs.damping;
-        // The springs' dashpots of `list`, `c D sigma`, into `rhs`, whose
-        // first block is `start`.
-        let add = |list: &[SpringSlots], directions: &[DVec3], start: usize, rhs: &mut [DVec3]| {
-            for (slots, &n) in list.iter().zip(directions) {
+    /// Solves a Rosenbrock stage after the first: its right-hand side
+    /// completed with the springs' dashpots, then solved in place, then
+    /// `finish(start, rows, by_row)` on the solved rows
+    /// ([`BlockLdl::solve_with`], which runs the dashpots of each part's
+    /// rows and the work of `finish` in its parallel passes). Where the
+    /// last solve gave `A sigma = rho` (`A = M + c D + c^2 K` of the last
+    /// [`Self::linearise`]) with `rho = c M r_v - c^2 K r_x`, the next
+    /// stage solves for `u = (r_x + sigma, sigma / c)`, whose right-hand
+    /// side `c M u_v - c^2 K u_x` is, as `c^2 K sigma = rho - M sigma - c D
+    /// sigma`, `2 M sigma - c M r_v + c D sigma`: no stiffness product.
+    /// The caller has put `(2 M + c D_node) sigma - c M r_v` in `sys.rhs`
+    /// (`D_node` the mass damping and back dashpots); this adds `c D sigma`
+    /// of the springs' dashpots along their directions at the assembly,
+    /// with `sigma_of` the last solve's `sigma` of a block's entry in
+    /// `by_row`, and the state must still be the assembly's. Each row
+    /// receives the same terms in the same order as in passes of their
+    /// own: its block term, its part's springs, then the springs between
+    /// parts, in list order.
+    pub(super) fn solve_rosenbrock_stage<S: Send + Sync>(
+        &self,
+        sys: &mut Implicit,
+        c: f64,
+        by_row: &mut [S],
+        sigma_of: impl Fn(&S) -> DVec3 + Sync,
+        finish: impl Fn(usize, &mut [DVec3], &mut [S]) + Sync,
+    ) {
+        let damping = &self.springs.damping[..];
+        let Implicit {
+            ldl,
+            rhs,
+            part_springs,
+            part_directions,
+            other_springs,
+            other_directions,
+            ..
+        } = sys;
+        let (ldl_parts, mut b) = (&*ldl, std::mem::take(rhs));
+        // Which block rows are in a part (checked before the solve
+        // borrows the factor).
+        let in_part: Vec<bool> = other_springs
+            .iter()
+            .flat_map(|s| [s.a_block, s.b_block])
+            .map(|k| k != NO_SLOT && ldl_parts.in_part(k as usize))
+            .collect();
+        let sigma_at = |by_row: &[S], blk: u32| {
+            if blk == NO_SLOT {
+                DVec3::ZERO
+            } else {
+                sigma_of(&by_row[blk as usize])
+            }
+        };
+        // The dashpots of `list` on the ends `side` accepts, into `rows`,
+        // whose first block is `start`.
+        let add = |list: &[SpringSlots],
+                   directions: &[DVec3],
+                   by_row: &[S],
+                   start: usize,
+                   rows: &mut [DVec3],
+                   side: &dyn Fn(usize, u32) -> bool| {
+            for (k, (slots, &n)) in list.iter().zip(directions).enumerate() {
                 let d = damping[slots.spring as usize];
                 if d == 0.0 {
                     continue;
                 }
-                let at = |blk: u32| {
-                    if blk == NO_SLOT {
-                        DVec3::ZERO
-                    } else {
-                        sigma[blk as usize]
-                    }
-                };
-                let f = n * (c * d * n.dot(at(slots.a_block) - at(slots.b_block)));
-                if slots.a_block != NO_SLOT {
-                    rhs[slots.a_block as usize - start] += f;
+                let f = n
+                    * (c * d
+                        * n.dot(sigma_at(by_row, slots.a_block) - sigma_at(by_row, slots.b_block)));
+                if slots.a_block != NO_SLOT && side(2 * k, slots.a_block) {
+                    rows[slots.a_block as usize - start] += f;
                 }
-                if slots.b_block != NO_SLOT {
-                    rhs[slots.b_block as usize - start] -= f;
+                if slots.b_block != NO_SLOT && side(2 * k + 1, slots.b_block) {
+                    rows[slots.b_block as usize - start] -= f;
                 }
             }
         };
-        let mut views = split_rows(sys.ldl.parts(), &mut sys.rhs);
-        if views.len() > 1 {
-            views
-                .par_iter_mut()
-                .zip(sys.part_springs.par_iter())
-                .zip(sys.part_directions.par_iter())
-                .for_each(|(((start, _, rhs), list), directions)| {
-                    add(list, directions, *start, rhs)
-                });
-        } else {
-            for (((start, _, rhs), list), directions) in views
-                .iter_mut()
-                .zip(&sys.part_springs)
-                .zip(&sys.part_directions)
-            {
-                add(list, directions, *start, rhs);
-            }
-        }
-        drop(views);
-        add(&sys.other_springs, &sys.other_directions, 0, &mut sys.rhs);
+        let (part_springs, part_directions) = (&*part_springs, &*part_directions);
+        let (other_springs, other_directions) = (&*other_springs, &*other_directions);
+        ldl.solve_with(
+            &mut b,
+            by_row,
+            |part, start, rows, by_row| {
+                add(
+                    &part_springs[part],
+                    &part_directions[part],
+                    by_row,
+                    start,
+                    rows,
+                    &|_, _| true,
+                );
+                let end = start + rows.len();
+                let mine = |_, blk: u32| (start..end).contains(&(blk as usize));
+                add(other_springs, other_directions, by_row, start, rows, &mine);
+            },
+            |b, by_row| {
+                let in_separator = |side: usize, _| !in_part[side];
+                add(other_springs, other_directions, by_row, 0, b, &in_separator);
+            },
+            finish,
+        );
+        sys.rhs = b;
     }
 }
 

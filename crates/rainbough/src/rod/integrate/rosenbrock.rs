@@ -8,10 +8,10 @@ use crate::rod::{RodError, RodSystem};
 
 impl RodSystem {
     /// The first stage of either Rosenbrock step with `c = gamma h`: the
-    /// system linearised at the current state and factored, and the
-    /// solution for `W^-1 F(y)`, `c k_v` by block, in `sys.rhs`; with the
-    /// largest strain at this state. `scratch_positions` holds `c v` after
-    /// it.
+    /// system linearised at the current state and factored, with its
+    /// right-hand side for `W^-1 F(y)` in `sys.rhs` (the caller solves it:
+    /// its solution is `c k_v` by block); with the largest strain at this
+    /// state. `scratch_positions` holds `c v` after it.
     fn first_stage(&mut self, c: f64) -> Result<(Implicit, f64), RodError> {
         let mut sys = self.take_implicit();
         let mut d = std::mem::take(&mut self.scratch_positions);
@@ -20,10 +20,7 @@ impl RodSystem {
         let result = self.linearise(&mut sys, c, &d);
         self.scratch_positions = d;
         match result {
-            Ok(strain) => {
-                sys.solve_again();
-                Ok((sys, strain))
-            }
+            Ok(strain) => Ok((sys, strain)),
             Err(e) => {
                 self.cache.implicit = Some(sys);
                 Err(e)
@@ -45,6 +42,7 @@ impl RodSystem {
         let n = self.positions.len();
         // Stage 1: r = F(y) = (v, M^-1 f).
         let (mut sys, strain) = self.first_stage(c)?;
+        sys.solve_again();
         let mut d = std::mem::take(&mut self.scratch_positions);
         let mut stage = std::mem::take(&mut self.cache.stage);
         stage.resize(n);
@@ -85,28 +83,34 @@ impl RodSystem {
     }
 }
 
-/// The Rosenbrock methods' stage vectors, by node, kept between steps.
-/// ROS2 uses `k1_x`, `k1_v` and `e` as named; ROS34 borrows `k1_x` for its
-/// stage's `u_x` and `k1_v` for the weighted sum of its `u_v`, beside
-/// `sum_x`, so that the two methods share one set of buffers.
+/// The Rosenbrock methods' stage vectors, kept between steps: ROS2's by
+/// node, ROS34's by block.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Stage {
     k1_x: Vec<DVec3>,
     k1_v: Vec<DVec3>,
     e: Vec<DVec3>,
-    /// ROS34: the weighted sum of its stages' `u_x`.
-    sum_x: Vec<DVec3>,
-    /// By block: the last solve's `sigma` and the next stage's `c M r_v`
-    /// (ROS34).
-    sigma: Vec<DVec3>,
-    carry: Vec<DVec3>,
+    blocks: Vec<Ros34Block>,
+}
+
+/// What ROS34 keeps of one block between its stages.
+#[derive(Clone, Copy, Debug, Default)]
+struct Ros34Block {
+    /// The last solve's `sigma = c u_v`.
+    sigma: DVec3,
+    /// The last stage's `u_x`.
+    u_x: DVec3,
+    /// The weighted sums of the stages' `u_x` and `u_v`.
+    sum_x: DVec3,
+    sum_v: DVec3,
+    /// `M sigma` of the last solve: the next stage's `c M r_v`.
+    carry: DVec3,
 }
 
 impl Stage {
-    /// Sizes the buffers by node (`sigma` and `carry` are sized by their
-    /// users).
+    /// Sizes ROS2's buffers by node.
     pub(super) fn resize(&mut self, n: usize) {
-        for buf in [&mut self.k1_x, &mut self.k1_v, &mut self.e, &mut self.sum_x] {
+        for buf in [&mut self.k1_x, &mut self.k1_v, &mut self.e] {
             buf.resize(n, DVec3::ZERO);
         }
     }
@@ -170,63 +174,62 @@ impl RodSystem {
     /// for `sigma = c u_v`, and `u_x = r_x + sigma`: one factorisation
     /// serves all four, and the stages after the first find their
     /// right-hand sides from the solve before and the dashpots alone
-    /// ([`RodSystem::add_rosenbrock_dashpots`]).
+    /// ([`RodSystem::solve_rosenbrock_stage`]).
     pub(super) fn ros34_step(&mut self, h: f64) -> Result<f64, RodError> {
         let beta = ros34_weights(ROS34_GAMMA);
         let c = ROS34_GAMMA * h;
         let inv_c = 1.0 / c;
-        let n = self.positions.len();
         let (mut sys, strain) = self.first_stage(c)?;
         let mut stage = std::mem::take(&mut self.cache.stage);
-        stage.resize(n);
-        let Stage {
-            k1_x: u_x,
-            k1_v: sum_v,
-            sum_x,
-            sigma,
-            carry,
-            ..
-        } = &mut stage;
-        // u_1 = W^-1 (v, M^-1 f): r_x = v, and c M r_v = c f. Each pass
-        // over the blocks after a solve also starts the next stage's
-        // right-hand side, `(2 M + c D_node) sigma - c M r_v`, whose
-        // springs' dashpots [`RodSystem::add_rosenbrock_dashpots`] adds
-        // (the same sums in the same order as in one pass of its own).
-        sigma.resize(sys.rhs.len(), DVec3::ZERO);
-        carry.resize(sys.rhs.len(), DVec3::ZERO);
-        for (blk, &i) in sys.block_node.iter().enumerate() {
-            let s = sys.rhs[blk];
-            sigma[blk] = s;
-            u_x[i] = self.velocities[i] + s;
-            sum_x[i] = beta[0] * u_x[i];
-            sum_v[i] = (beta[0] * inv_c) * s;
-            let m = self.masses[i];
-            let diagonal = m * self.mass_damping[i] + self.back_damping[i];
-            sys.rhs[blk] = (2.0 * m + c * diagonal) * s - c * sys.forces[blk];
-            carry[blk] = m * s;
-        }
-        for (k, &b) in beta.iter().enumerate().skip(1) {
-            self.add_rosenbrock_dashpots(&mut sys, c, sigma);
-            sys.solve_again();
-            let last = k + 1 == beta.len();
-            for (blk, &i) in sys.block_node.iter().enumerate() {
-                let s = sys.rhs[blk];
-                sigma[blk] = s;
-                u_x[i] += s;
-                sum_x[i] += b * u_x[i];
-                sum_v[i] += (b * inv_c) * s;
-                if !last {
-                    let m = self.masses[i];
-                    let diagonal = m * self.mass_damping[i] + self.back_damping[i];
-                    sys.rhs[blk] = (2.0 * m + c * diagonal) * s - carry[blk];
-                    carry[blk] = m * s;
+        let blocks = &mut stage.blocks;
+        blocks.resize(sys.rhs.len(), Ros34Block::default());
+        // After each solve, by block: the stage's sums, and the next
+        // stage's right-hand side but for the springs' dashpots, `(2 M + c
+        // D_node) sigma - c M r_v` ([`RodSystem::solve_rosenbrock_stage`]);
+        // u_1 = W^-1 (v, M^-1 f): r_x = v, and c M r_v = c f.
+        let (velocities, masses) = (&self.velocities[..], &self.masses[..]);
+        let (mass_damping, back_damping) = (&self.mass_damping[..], &self.back_damping[..]);
+        // The stages' solves do not read these: out of `sys` while the
+        // passes borrow them.
+        let block_node_owned = std::mem::take(&mut sys.block_node);
+        let forces_owned = std::mem::take(&mut sys.forces);
+        let (block_node, forces) = (&block_node_owned[..], &forces_owned[..]);
+        let after = |k: usize| {
+            let (b, last) = (beta[k], k + 1 == beta.len());
+            move |start: usize, rows: &mut [DVec3], by_row: &mut [Ros34Block]| {
+                for (j, (row, st)) in rows.iter_mut().zip(by_row).enumerate() {
+                    let (blk, s) = (start + j, *row);
+                    let i = block_node[blk];
+                    st.sigma = s;
+                    if k == 0 {
+                        st.u_x = velocities[i] + s;
+                        st.sum_x = b * st.u_x;
+                        st.sum_v = (b * inv_c) * s;
+                    } else {
+                        st.u_x += s;
+                        st.sum_x += b * st.u_x;
+                        st.sum_v += (b * inv_c) * s;
+                    }
+                    if !last {
+                        let m = masses[i];
+                        let diagonal = m * mass_damping[i] + back_damping[i];
+                        let c_m_r_v = if k == 0 { c * forces[blk] } else { st.carry };
+                        *row = (2.0 * m + c * diagonal) * s - c_m_r_v;
+                        st.carry = m * s;
+                    }
                 }
             }
+        };
+        sys.solve_then(blocks, after(0));
+        for k in 1..beta.len() {
+            self.solve_rosenbrock_stage(&mut sys, c, blocks, |st| st.sigma, after(k));
         }
-        for &i in &sys.block_node {
-            self.positions[i] += h * sum_x[i];
-            self.velocities[i] += h * sum_v[i];
+        for (st, &i) in blocks.iter().zip(block_node) {
+            self.positions[i] += h * st.sum_x;
+            self.velocities[i] += h * st.sum_v;
         }
+        sys.block_node = block_node_owned;
+        sys.forces = forces_owned;
         self.cache.stage = stage;
         self.cache.implicit = Some(sys);
         Ok(strain)
