@@ -217,6 +217,12 @@ impl BlockLdl {
         &self.parts
     }
 
+    /// The separator's block columns, in order (empty if the system is
+    /// not split).
+    pub(crate) fn separator(&self) -> &[usize] {
+        &self.separator
+    }
+
     /// Factors the values `bx` (same pattern as the symbolic analysis):
     /// the independent parts in parallel, then their separator.
     pub fn factor(

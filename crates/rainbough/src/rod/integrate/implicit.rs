@@ -50,6 +50,10 @@ pub(super) struct Implicit {
     /// The largest magnitude on the diagonal of `bx` at the last assembly,
     /// for the factorisation's pivot tolerance.
     max_diag: f64,
+    /// Per block: whether its node's own terms wait for the springs
+    /// between parts (a block of the separator, or one such a spring
+    /// reaches), rather than going in with its part's.
+    deferred: Vec<bool>,
 }
 
 const NONE: usize = usize::MAX;
@@ -277,6 +281,14 @@ impl Implicit {
                 None => other_springs.push(slots),
             }
         }
+        let mut deferred: Vec<bool> = (0..nb).map(|k| !ldl.in_part(k)).collect();
+        for slots in &other_springs {
+            for blk in [slots.a_block, slots.b_block] {
+                if blk != NO_SLOT {
+                    deferred[blk as usize] = true;
+                }
+            }
+        }
         let mut separator_slots: Vec<(usize, usize)> = Vec::new();
         for k in 0..nb {
             if parts.iter().any(|&(start, end)| (start..end).contains(&k)) {
@@ -309,6 +321,7 @@ impl Implicit {
             geometric: Geometric::Full,
             floors: Vec::new(),
             max_diag: 0.0,
+            deferred,
         }
     }
 }
@@ -416,15 +429,11 @@ impl RodSystem {
     /// returned it already.
     fn assemble(&mut self, sys: &mut Implicit, c: f64, d: &[DVec3]) -> f64 {
         use rayon::prelude::*;
-        // External, gravity, mass damping and back springs on each free
-        // node.
-        for (blk, &i) in sys.block_node.iter().enumerate() {
-            sys.forces[blk] = self.external[i]
-                + self.masses[i]
-                    * (self.params.gravity - self.mass_damping[i] * self.velocities[i]);
+        let mut frames = std::mem::take(&mut self.scratch_frames);
+        let back_springs = self.params.back_spring_ratio > 0.0;
+        if back_springs {
+            self.anchor_frames_into(&mut frames);
         }
-        let block_node = &sys.block_node;
-        self.add_back_spring_forces_by(&mut sys.forces, |k| block_node[k]);
         let (x, v) = (&self.positions, &self.velocities);
         let springs = &self.springs;
         let mut lengths = std::mem::take(&mut self.scratch_lengths);
@@ -436,15 +445,39 @@ impl RodSystem {
             0.0
         };
         self.lengths_current = false;
-        sys.rhs.fill(DVec3::ZERO);
+        let this = &*self;
+        // External, gravity, mass damping and back springs on free node
+        // `i`.
+        let node_force = |i: usize| {
+            let mut f = this.external[i]
+                + this.masses[i] * (this.params.gravity - this.mass_damping[i] * v[i]);
+            if back_springs && let Some(back) = this.back_spring_force(i, &frames) {
+                f -= back;
+            }
+            f
+        };
+        // The terms of node `i` itself, after every spring's: its mass,
+        // mass damping and back spring on the diagonal block, and its
+        // share of `c f - c K d` (the springs' went in with them).
+        let node_terms = |i: usize, diagonal: &mut DMat3, force: DVec3, rhs: &mut DVec3| {
+            let m = this.masses[i];
+            let diag = m * (1.0 + c * this.mass_damping[i])
+                + c * c * this.back_stiffness[i]
+                + c * this.back_damping[i];
+            *diagonal += DMat3::from_diagonal(DVec3::splat(diag));
+            *rhs += c * (force - this.back_stiffness[i] * d[i]);
+        };
         let Implicit {
             bp,
             bx,
+            block_node,
+            diag_slot,
             part_springs,
             other_springs,
             part_directions,
             other_directions,
             separator_slots,
+            deferred,
             forces,
             rhs,
             ldl,
@@ -452,6 +485,7 @@ impl RodSystem {
             floors,
             ..
         } = &mut *sys;
+        let (block_node, diag_slot, deferred) = (&block_node[..], &diag_slot[..], &deferred[..]);
         let (geometric, floors) = (*geometric, &floors[..]);
         let assemble = |list: &[SpringSlots], directions: &mut [DVec3], view: &mut Assembly| {
             for (slots, direction) in list.iter().zip(directions) {
@@ -487,29 +521,57 @@ impl RodSystem {
                 }
             }
         };
+        // Each part: its nodes' forces, its springs, then the node terms of
+        // its blocks that no spring between parts reaches (the others
+        // wait for those springs); the largest diagonal magnitude of the
+        // blocks it finished.
         let parts = ldl.parts();
         let mut views = split_assembly(parts, bp, &mut bx[..], &mut forces[..], &mut rhs[..]);
-        let mut part_assemble =
+        let part_assemble =
             |((view, list), directions): ((&mut Assembly, &Vec<SpringSlots>), &mut Vec<DVec3>)| {
+                let start = view.start;
+                for (k, f) in view.forces.iter_mut().enumerate() {
+                    *f = node_force(block_node[start + k]);
+                }
+                view.rhs.fill(DVec3::ZERO);
                 view.bx.fill(DMat3::ZERO);
-                assemble(list, directions, view)
+                assemble(list, directions, view);
+                let mut max_diag = 0.0f64;
+                for k in 0..view.forces.len() {
+                    let blk = start + k;
+                    if deferred[blk] {
+                        continue;
+                    }
+                    let diagonal = &mut view.bx[diag_slot[blk] - view.slot];
+                    node_terms(block_node[blk], diagonal, view.forces[k], &mut view.rhs[k]);
+                    max_diag = max_abs_diagonal(max_diag, diagonal);
+                }
+                max_diag
             };
-        if views.len() > 1 {
+        let part_max: Vec<f64> = if views.len() > 1 {
             views
                 .par_iter_mut()
                 .zip(part_springs.par_iter())
                 .zip(part_directions.par_iter_mut())
-                .for_each(part_assemble);
+                .map(part_assemble)
+                .collect()
         } else {
             views
                 .iter_mut()
                 .zip(part_springs.iter())
                 .zip(part_directions.iter_mut())
-                .for_each(&mut part_assemble);
-        }
+                .map(part_assemble)
+                .collect()
+        };
         drop(views);
-        // The springs between parts and the separator's, after all parts,
-        // into the separator's columns (zeroed first).
+        // The separator's nodes' forces, then the springs between parts and
+        // the separator's, after all parts, into the separator's columns
+        // (zeroed first); then the node terms the parts left.
+        let separator = ldl.separator();
+        for &k in separator {
+            forces[k] = node_force(block_node[k]);
+            rhs[k] = DVec3::ZERO;
+        }
         for &(from, to) in separator_slots.iter() {
             bx[from..to].fill(DMat3::ZERO);
         }
@@ -521,18 +583,14 @@ impl RodSystem {
             rhs: &mut rhs[..],
         };
         assemble(other_springs, other_directions, &mut all);
-        self.scratch_lengths = lengths;
-        let mut max_diag = 0.0f64;
-        for (blk, &i) in sys.block_node.iter().enumerate() {
-            let m = self.masses[i];
-            let diag = m * (1.0 + c * self.mass_damping[i])
-                + c * c * self.back_stiffness[i]
-                + c * self.back_damping[i];
-            let slot = sys.diag_slot[blk];
-            sys.bx[slot] += DMat3::from_diagonal(DVec3::splat(diag));
-            max_diag = max_abs_diagonal(max_diag, &sys.bx[slot]);
-            sys.rhs[blk] += c * (sys.forces[blk] - self.back_stiffness[i] * d[i]);
+        let mut max_diag = part_max.into_iter().fold(0.0f64, f64::max);
+        for (blk, _) in deferred.iter().enumerate().filter(|(_, late)| **late) {
+            let diagonal = &mut bx[diag_slot[blk]];
+            node_terms(block_node[blk], diagonal, forces[blk], &mut rhs[blk]);
+            max_diag = max_abs_diagonal(max_diag, diagonal);
         }
+        self.scratch_lengths = lengths;
+        self.scratch_frames = frames;
         sys.max_diag = max_diag;
         start_strain
     }

@@ -90,7 +90,7 @@
 //! `lambda_K h^2 + 2 lambda_C h = 4`, times a safety factor.
 
 use crate::param::ParamError;
-use glam::DVec3;
+use glam::{DAffine3, DVec3};
 use serde::{Deserialize, Serialize};
 
 use super::{RodError, RodId, RodSystem};
@@ -614,14 +614,23 @@ impl RodSystem {
         let mut frames = std::mem::take(&mut self.scratch_frames);
         self.anchor_frames_into(&mut frames);
         for (k, fk) in f.iter_mut().enumerate() {
-            let i = node(k);
-            if let Some(a) = self.anchors[i] {
-                let rest = frames[a.rod.0 as usize].transform_point3(a.local);
-                *fk -= self.back_stiffness[i] * (self.positions[i] - rest)
-                    + self.back_damping[i] * self.velocities[i];
+            if let Some(back) = self.back_spring_force(node(k), &frames) {
+                *fk -= back;
             }
         }
         self.scratch_frames = frames;
+    }
+
+    /// Minus the force of node `i`'s back spring and back dashpot, if it
+    /// has one, with the rods' anchor frames `frames` (`anchor_frames_into`).
+    #[inline]
+    pub(super) fn back_spring_force(&self, i: usize, frames: &[DAffine3]) -> Option<DVec3> {
+        let a = self.anchors[i]?;
+        let rest = frames[a.rod.0 as usize].transform_point3(a.local);
+        Some(
+            self.back_stiffness[i] * (self.positions[i] - rest)
+                + self.back_damping[i] * self.velocities[i],
+        )
     }
 
     fn explicit_substep(&mut self, h: f64, symplectic: bool) -> f64 {
