@@ -431,12 +431,21 @@ impl Collider {
     /// rigid motions from rest that the bark follows) and refits the top
     /// tree; the old pose becomes the start of the next sweep.
     pub fn update(&mut self, leaf_frames: &[Frame], ring_motions: &[DAffine3]) {
+        self.update_with(|frames, motions| {
+            frames.extend_from_slice(leaf_frames);
+            motions.extend_from_slice(ring_motions);
+        });
+    }
+
+    /// [`Self::update`] with the new pose written by `fill` straight into
+    /// the collider's buffers (emptied first, kept from step to step):
+    /// the leaf frames into the first, the ring motions into the second.
+    pub fn update_with(&mut self, fill: impl FnOnce(&mut Vec<Frame>, &mut Vec<DAffine3>)) {
         std::mem::swap(&mut self.leaf_previous, &mut self.leaf_now);
-        self.leaf_now.clear();
-        self.leaf_now.extend_from_slice(leaf_frames);
         std::mem::swap(&mut self.maps_previous, &mut self.maps_now);
+        self.leaf_now.clear();
         self.maps_now.clear();
-        self.maps_now.extend_from_slice(ring_motions);
+        fill(&mut self.leaf_now, &mut self.maps_now);
         std::mem::swap(&mut self.chunk_previous, &mut self.chunk_now);
         self.chunk_now = self.chunk_boxes(&self.maps_now);
         self.refit();

@@ -12,7 +12,6 @@ use crate::collide::Target;
 use crate::collide::impact::{ImpactTransfer, RigidPatch, impact};
 use crate::leaf::Leaf;
 use crate::rod::{Frame, NodeId, RodError, RodSystem};
-use crate::skeleton::skin::ring_motions;
 use crate::water::{LeafMotion, LeafWater, Released, WATER_DENSITY, release_point};
 
 /// Times consecutive stages: each [`StageClock::lap`] adds the wall time
@@ -347,8 +346,11 @@ impl World {
     /// Stage 6, after the rods: the collision geometry moved to their new
     /// pose.
     fn step_refit(&mut self) {
-        let frames: Vec<_> = self.leaves.iter().map(|l| l.frame(&self.rods)).collect();
-        self.collider.update(&frames, &ring_motions(&self.rods));
+        let (leaves, rods) = (&self.leaves, &self.rods);
+        self.collider.update_with(|frames, motions| {
+            frames.extend(leaves.iter().map(|l| l.frame(rods)));
+            rods.ring_motions_into(motions);
+        });
     }
 
     /// Brings every leaf's height, normal and wetness maps up to the water
