@@ -338,7 +338,8 @@ impl BlockLdl {
     /// rows from a copy of them, each then handing its solved rows to
     /// `finish(start, rows, by_row_of_them)`; last `finish` for each
     /// separator row on its own. `by_row` has one entry per row of `b`.
-    /// A system in one part runs the same steps on the calling thread.
+    /// A system that is not split runs the same steps on the calling
+    /// thread.
     pub(crate) fn solve_with<S: Send + Sync>(
         &mut self,
         b: &mut [DVec3],

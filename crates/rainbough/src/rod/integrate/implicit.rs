@@ -54,6 +54,9 @@ pub(super) struct Implicit {
     /// between parts (a block of the separator, or one such a spring
     /// reaches), rather than going in with its part's.
     deferred: Vec<bool>,
+    /// Per end of each spring of `other_springs` (`2 k` its `a`, `2 k + 1`
+    /// its `b`): whether it is a free node in a part.
+    other_ends_in_parts: Vec<bool>,
 }
 
 const NONE: usize = usize::MAX;
@@ -281,6 +284,11 @@ impl Implicit {
                 None => other_springs.push(slots),
             }
         }
+        let other_ends_in_parts: Vec<bool> = other_springs
+            .iter()
+            .flat_map(|s| [s.a_block, s.b_block])
+            .map(|k| k != NO_SLOT && ldl.in_part(k as usize))
+            .collect();
         let mut deferred: Vec<bool> = (0..nb).map(|k| !ldl.in_part(k)).collect();
         for slots in &other_springs {
             for blk in [slots.a_block, slots.b_block] {
@@ -322,6 +330,7 @@ impl Implicit {
             floors: Vec::new(),
             max_diag: 0.0,
             deferred,
+            other_ends_in_parts,
         }
     }
 }
@@ -681,16 +690,11 @@ impl RodSystem {
             part_directions,
             other_springs,
             other_directions,
+            other_ends_in_parts,
             ..
         } = sys;
-        let (ldl_parts, mut b) = (&*ldl, std::mem::take(rhs));
-        // Which block rows are in a part (checked before the solve
-        // borrows the factor).
-        let in_part: Vec<bool> = other_springs
-            .iter()
-            .flat_map(|s| [s.a_block, s.b_block])
-            .map(|k| k != NO_SLOT && ldl_parts.in_part(k as usize))
-            .collect();
+        let mut b = std::mem::take(rhs);
+        let in_part = &other_ends_in_parts[..];
         let sigma_at = |by_row: &[S], blk: u32| {
             if blk == NO_SLOT {
                 DVec3::ZERO
