@@ -358,7 +358,7 @@ impl BlockLdl {
         };
         let d_inv_t = &self.d_inv_t[..];
         if self.parts.len() <= 1 && self.separator.is_empty() {
-            // One part (a small system): no threads.
+            // Not split (a small system): no threads.
             prepare(0, 0, b, by_row);
             prepare_separator(b, by_row);
             let mut owed = Vec::new();

@@ -298,10 +298,7 @@ impl Implicit {
             }
         }
         let mut separator_slots: Vec<(usize, usize)> = Vec::new();
-        for k in 0..nb {
-            if parts.iter().any(|&(start, end)| (start..end).contains(&k)) {
-                continue;
-            }
+        for &k in ldl.separator() {
             match separator_slots.last_mut() {
                 Some(last) if last.1 == bp[k] => last.1 = bp[k + 1],
                 _ => separator_slots.push((bp[k], bp[k + 1])),
@@ -389,8 +386,9 @@ impl RodSystem {
     /// under ROS34 at 1/60 s: a damping ratio of 0.94 with it dropped
     /// under compression, 0.036 with it, 0.030 at 0.2 ms); where that
     /// system is not positive definite (a strongly compressed spring),
-    /// again with it only under tension, which is positive definite at any step. Returns the
-    /// largest strain at this state, as [`Self::assemble`] does.
+    /// again with it only under tension, which is positive definite at any
+    /// step. Returns the largest strain at this state, as
+    /// [`Self::assemble`] does.
     pub(super) fn linearise(
         &mut self,
         sys: &mut Implicit,
@@ -712,16 +710,18 @@ impl RodSystem {
                    side: &dyn Fn(usize, u32) -> bool| {
             for (k, (slots, &n)) in list.iter().zip(directions).enumerate() {
                 let d = damping[slots.spring as usize];
-                if d == 0.0 {
+                let on_a = slots.a_block != NO_SLOT && side(2 * k, slots.a_block);
+                let on_b = slots.b_block != NO_SLOT && side(2 * k + 1, slots.b_block);
+                if d == 0.0 || !(on_a || on_b) {
                     continue;
                 }
                 let f = n
                     * (c * d
                         * n.dot(sigma_at(by_row, slots.a_block) - sigma_at(by_row, slots.b_block)));
-                if slots.a_block != NO_SLOT && side(2 * k, slots.a_block) {
+                if on_a {
                     rows[slots.a_block as usize - start] += f;
                 }
-                if slots.b_block != NO_SLOT && side(2 * k + 1, slots.b_block) {
+                if on_b {
                     rows[slots.b_block as usize - start] -= f;
                 }
             }

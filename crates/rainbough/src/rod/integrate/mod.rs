@@ -598,24 +598,14 @@ impl RodSystem {
 
     /// Adds the back springs' and back dashpots' forces to `f`, by node.
     fn add_back_spring_forces(&mut self, f: &mut [DVec3]) {
-        self.add_back_spring_forces_by(f, |k| k);
-    }
-
-    /// Adds the back springs' and back dashpots' forces on node
-    /// `node(k)` to `f[k]`.
-    pub(super) fn add_back_spring_forces_by(
-        &mut self,
-        f: &mut [DVec3],
-        node: impl Fn(usize) -> usize,
-    ) {
         if self.params.back_spring_ratio <= 0.0 {
             return;
         }
         let mut frames = std::mem::take(&mut self.scratch_frames);
         self.anchor_frames_into(&mut frames);
-        for (k, fk) in f.iter_mut().enumerate() {
-            if let Some(back) = self.back_spring_force(node(k), &frames) {
-                *fk -= back;
+        for (i, fi) in f.iter_mut().enumerate() {
+            if let Some(back) = self.back_spring_force(i, &frames) {
+                *fi -= back;
             }
         }
         self.scratch_frames = frames;
