@@ -32,9 +32,10 @@ use glam::{DAffine3, DMat3, DQuat, DVec3};
 use serde::{Deserialize, Serialize};
 
 pub use builder::{RawSprings, RodSpec};
-pub use integrate::{Integrator, StepStats};
+pub use integrate::{Integrator, StepMatrix, StepStats};
 pub use material::{DampingModel, RodMaterial, SectionStiffness, SegmentSprings};
 pub use sag_free::SagFreeReport;
+pub use solve::{BlockLdl, NotPositiveDefinite};
 pub use springs::{SpringKind, SpringSet};
 
 /// Index of a mass node in a [`RodSystem`].

@@ -242,9 +242,9 @@ impl BlockLdl {
     }
 
     /// [`Self::factor`] with the largest magnitude on the diagonal of `bx`
-    /// given ([`max_abs_diagonal`] over the diagonal blocks, in any
-    /// order), as an assembly that has just written those blocks finds it
-    /// without reading them again: the pivots' tolerance is relative to it.
+    /// given, as an assembly that has just written the diagonal blocks
+    /// finds it without reading them again: the pivots' tolerance is
+    /// relative to it.
     pub fn factor_scaled(
         &mut self,
         bp: &[usize],
@@ -319,8 +319,9 @@ impl BlockLdl {
         Ok(())
     }
 
-    /// Solves `L D L^T x = b` in place ([`Self::solve_with`] with nothing
-    /// to do around the passes).
+    /// Solves `L D L^T x = b` in place: the independent parts' forward
+    /// passes in parallel, then the separator, then the parts' backward
+    /// passes in parallel.
     pub fn solve(&mut self, b: &mut [DVec3]) {
         let mut rows = vec![(); b.len()];
         self.solve_with(b, &mut rows, |_, _, _, _| {}, |_, _| {}, |_, _, _| {});

@@ -61,6 +61,24 @@ pub(super) struct Implicit {
 
 const NONE: usize = usize::MAX;
 
+/// A symmetric block matrix of 3 x 3 blocks, one block row and column per
+/// free node, as its upper block triangle in compressed sparse columns:
+/// the entries `col_ptr[j]` to `col_ptr[j + 1]` (excluded) of `row_index`
+/// and `blocks` are block column `j`'s rows `i <= j`, sorted, the
+/// diagonal last, and their blocks `A_ij` ([`RodSystem::step_matrix`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct StepMatrix {
+    /// The node of each block row and column.
+    pub nodes: Vec<usize>,
+    /// Start of each block column in `row_index` and `blocks`, and the
+    /// end of the last.
+    pub col_ptr: Vec<usize>,
+    /// Block row of each stored block.
+    pub row_index: Vec<usize>,
+    /// The stored blocks.
+    pub blocks: Vec<DMat3>,
+}
+
 /// Where one spring's terms are assembled: its ends, their blocks and
 /// their diagonal slots in `bx`, and its off-diagonal slot (`NO_SLOT`
 /// where an end is fixed), found once so that the assembly reads them in
@@ -369,6 +387,35 @@ impl RodSystem {
         }
         self.cache.implicit = Some(sys);
         (solved && u.iter().all(|v| v.is_finite())).then_some(u)
+    }
+
+    /// The matrix `M + c D + c^2 K` that an implicit step factors, at the
+    /// current state (`c` is the step for backward Euler and BDF2's
+    /// `2 h / 3`, `gamma h` for the Rosenbrock steps), with the springs'
+    /// geometric stiffness in full, over the free nodes in the
+    /// factorisation's elimination order: for benchmarks of other solvers
+    /// and for study outside. The state and the next step are left as
+    /// they were.
+    pub fn step_matrix(&mut self, c: f64) -> StepMatrix {
+        let lengths_current = self.lengths_current;
+        let mut sys = self.take_implicit();
+        if sys.floors.len() != self.springs.len() {
+            sys.floors = self.springs.geometric_floors(&self.rest_positions);
+        }
+        let geometric = sys.geometric;
+        sys.geometric = Geometric::Full;
+        let d: Vec<DVec3> = self.velocities.iter().map(|v| c * *v).collect();
+        self.assemble(&mut sys, c, &d);
+        sys.geometric = geometric;
+        self.lengths_current = lengths_current;
+        let matrix = StepMatrix {
+            nodes: sys.block_node.clone(),
+            col_ptr: sys.bp.clone(),
+            row_index: sys.bi.clone(),
+            blocks: sys.bx.clone(),
+        };
+        self.cache.implicit = Some(sys);
+        matrix
     }
 
     /// The implicit system, built on first use.

@@ -717,6 +717,7 @@ impl RodSystem {
 }
 
 mod implicit;
+pub use implicit::StepMatrix;
 mod rosenbrock;
 
 pub(crate) use rosenbrock::Stage;

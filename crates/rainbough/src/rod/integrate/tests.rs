@@ -215,3 +215,33 @@ fn ros34s_stability_function_is_third_order_l_stable_and_a_stable() {
     let zeta = -re.hypot(im).ln() / im.atan2(re);
     assert!((0.0..0.001).contains(&zeta), "{zeta}");
 }
+
+#[test]
+fn the_step_matrix_factors_and_leaves_the_steps_as_they_were() {
+    // A ROS34 step, `step_matrix`, a second step: the same bits as two
+    // steps alone (the assembly it runs must not consume the lengths
+    // the first step left for the second).
+    let h = 1e-3;
+    let mut plain = swinging(Integrator::Ros34);
+    let mut probed = swinging(Integrator::Ros34);
+    plain.step(h).unwrap();
+    probed.step(h).unwrap();
+    let c = ROS34_GAMMA * h;
+    let m = probed.step_matrix(c);
+    plain.step(h).unwrap();
+    probed.step(h).unwrap();
+    assert_eq!(plain.positions(), probed.positions());
+    assert_eq!(plain.velocities(), probed.velocities());
+    // Its diagonal blocks are the nodes' masses plus positive stiffness
+    // and damping terms, and it factors: the matrix is symmetric positive
+    // definite, as every implicit step needs.
+    for (j, &node) in m.nodes.iter().enumerate() {
+        let diagonal = m.blocks[m.col_ptr[j + 1] - 1];
+        assert_eq!(m.row_index[m.col_ptr[j + 1] - 1], j, "the diagonal last");
+        for a in 0..3 {
+            assert!(diagonal.col(a)[a] > probed.masses[node], "block {j}");
+        }
+    }
+    let mut ldl = crate::rod::BlockLdl::symbolic(m.nodes.len(), &m.col_ptr, &m.row_index);
+    assert!(ldl.factor(&m.col_ptr, &m.row_index, &m.blocks).is_ok());
+}
