@@ -7,8 +7,9 @@
 //! 1000 and 10,000 leaves factors. The symbolic analyses are done once,
 //! outside the timings, as the rods do them once per scene. Names give the
 //! threads. `cargo bench -p rainbough --bench solvers` measures them;
-//! `cargo test --benches` runs each once, after checking that every
-//! solver's solution leaves a residual below 1e-9 of the right-hand side.
+//! `cargo test --benches` runs each once. Either first checks every
+//! solver's solution: its componentwise backward error (each row's
+//! residual over that row of `|A| |x|`) at most 1e-10.
 
 use std::hint::black_box;
 use std::time::Duration;
@@ -281,20 +282,18 @@ fn solvers(c: &mut Criterion) {
                         });
                     },
                 );
-                g.bench_function(
-                    format!(
-                        "faer_ldlt_{ordering_name}_solve/{label}/{unknowns}_unknowns/{threads}_threads"
-                    ),
-                    |b| {
-                        pool.install(|| {
-                            b.iter(|| {
+                let solve_name = format!(
+                    "faer_ldlt_{ordering_name}_solve/{label}/{unknowns}_unknowns/{threads}_threads"
+                );
+                g.bench_function(solve_name, |b| {
+                    pool.install(|| {
+                        b.iter(|| {
                             let mut x = rhs_mat.clone();
                             solver.solve(&mut x);
                             black_box(x)
-                            });
                         });
-                    },
-                );
+                    });
+                });
             }
         }
     }

@@ -28,7 +28,21 @@ use passes::{Lower, backward, diagonal, forward};
 /// mean the matrix is not positive definite to working precision.
 const PIVOT_TOLERANCE: f64 = 1e-14;
 
-/// A symbolic and numeric sparse block LDL^T factorisation.
+/// A symbolic and numeric sparse block LDL^T factorisation of a symmetric
+/// positive definite matrix of 3 x 3 blocks.
+///
+/// The matrix is given as its upper block triangle in compressed sparse
+/// columns (the layout of [`StepMatrix`](crate::rod::StepMatrix)): for
+/// block column `j`, the entries `bp[j]` to `bp[j + 1]` (excluded) of `bi`
+/// and `bx` are its block rows `i <= j`, sorted, the diagonal among them
+/// and last, and their blocks `A_ij`. The numbering is the elimination
+/// order: there is no reordering, so a numbering with children before
+/// parents (a tree's leaves first) factors without fill outside each
+/// branch's band. [`Self::symbolic`] analyses the pattern once,
+/// [`Self::factor`] factors values of that pattern, [`Self::solve`]
+/// solves with the last factors. Large systems are split into
+/// independent subtrees of the elimination tree, factored and solved on
+/// rayon's threads; the result does not depend on their number.
 #[derive(Clone, Debug, Default)]
 pub struct BlockLdl {
     n: usize,
@@ -93,7 +107,8 @@ struct Shared<'a> {
     tol: f64,
 }
 
-/// The factorisation met a pivot that is not positive.
+/// The factorisation met a pivot that is not positive: at or below 1e-14
+/// of the largest magnitude on the matrix's diagonal, or not a number.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct NotPositiveDefinite {
     /// Scalar column of the failing pivot.
@@ -101,6 +116,18 @@ pub struct NotPositiveDefinite {
     /// Its value.
     pub pivot: f64,
 }
+
+impl std::fmt::Display for NotPositiveDefinite {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "the matrix is not positive definite to working precision (pivot {:.3e} at column {})",
+            self.pivot, self.column
+        )
+    }
+}
+
+impl std::error::Error for NotPositiveDefinite {}
 
 const NONE: usize = usize::MAX;
 
@@ -128,7 +155,12 @@ fn pivots(m: &DMat3) -> [f64; 3] {
 
 impl BlockLdl {
     /// Analyses the pattern `(bp, bi)` of an upper block triangle of `n`
-    /// block columns.
+    /// block columns (see [`BlockLdl`] for the layout).
+    ///
+    /// # Panics
+    ///
+    /// If `n` is 2^32 or more, or `bp` has fewer than `n + 1` entries, or
+    /// a row in `bi` is `n` or more.
     #[must_use]
     pub fn symbolic(n: usize, bp: &[usize], bi: &[usize]) -> Self {
         // Block rows of `L` are kept as `u32`.
@@ -223,8 +255,17 @@ impl BlockLdl {
         &self.separator
     }
 
-    /// Factors the values `bx` (same pattern as the symbolic analysis):
-    /// the independent parts in parallel, then their separator.
+    /// Factors the values `bx` of the pattern given to [`Self::symbolic`]
+    /// (`bp` and `bi` the same).
+    ///
+    /// # Errors
+    ///
+    /// [`NotPositiveDefinite`] if a pivot is at or below 1e-14 of the
+    /// largest magnitude on the diagonal; the factors are then not usable.
+    ///
+    /// # Panics
+    ///
+    /// If the pattern is not the analysed one's size.
     pub fn factor(
         &mut self,
         bp: &[usize],
@@ -243,8 +284,16 @@ impl BlockLdl {
 
     /// [`Self::factor`] with the largest magnitude on the diagonal of `bx`
     /// given, as an assembly that has just written the diagonal blocks
-    /// finds it without reading them again: the pivots' tolerance is
-    /// relative to it.
+    /// finds it without reading them again: a pivot at or below 1e-14 of
+    /// `max_diag` is refused.
+    ///
+    /// # Errors
+    ///
+    /// As [`Self::factor`].
+    ///
+    /// # Panics
+    ///
+    /// As [`Self::factor`].
     pub fn factor_scaled(
         &mut self,
         bp: &[usize],
@@ -319,10 +368,20 @@ impl BlockLdl {
         Ok(())
     }
 
-    /// Solves `L D L^T x = b` in place: the independent parts' forward
-    /// passes in parallel, then the separator, then the parts' backward
-    /// passes in parallel.
+    /// Solves `L D L^T x = b` in place with the factors of the last
+    /// successful [`Self::factor`] (before any, the result is meaningless).
+    ///
+    /// # Panics
+    ///
+    /// If `b` does not have one entry per block row.
     pub fn solve(&mut self, b: &mut [DVec3]) {
+        assert_eq!(
+            b.len(),
+            self.n,
+            "a right-hand side of {} blocks for a matrix of {}",
+            b.len(),
+            self.n
+        );
         let mut rows = vec![(); b.len()];
         self.solve_with(b, &mut rows, |_, _, _, _| {}, |_, _| {}, |_, _, _| {});
     }
@@ -700,194 +759,4 @@ impl Block4 {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// Upper block triangle, block CSC, of a dense symmetric matrix of
-    /// `3 n` rows.
-    fn csc_upper(a: &[Vec<f64>]) -> (Vec<usize>, Vec<usize>, Vec<DMat3>) {
-        let n = a.len() / 3;
-        let block = |i: usize, j: usize| {
-            DMat3::from_cols_array_2d(&std::array::from_fn(|c| {
-                std::array::from_fn(|r| a[3 * i + r][3 * j + c])
-            }))
-        };
-        let (mut bp, mut bi, mut bx) = (vec![0], vec![], vec![]);
-        for j in 0..n {
-            for i in 0..=j {
-                let m = block(i, j);
-                if m != DMat3::ZERO {
-                    bi.push(i);
-                    bx.push(m);
-                }
-            }
-            bp.push(bi.len());
-        }
-        (bp, bi, bx)
-    }
-
-    #[test]
-    fn solves_a_sparse_spd_system() {
-        // A 1D Laplacian over 3 n unknowns plus a long-range coupling:
-        // exercises fill-in and full 3 x 3 blocks.
-        let n = 12;
-        let m = 3 * n;
-        let mut a = vec![vec![0.0; m]; m];
-        for i in 0..m {
-            a[i][i] = 4.0;
-            if i + 1 < m {
-                a[i][i + 1] = -1.0;
-                a[i + 1][i] = -1.0;
-            }
-            if i + 4 < m {
-                a[i][i + 4] = 0.3;
-                a[i + 4][i] = 0.3;
-            }
-        }
-        a[0][m - 1] = 0.5;
-        a[m - 1][0] = 0.5;
-        let (bp, bi, bx) = csc_upper(&a);
-        let mut ldl = BlockLdl::symbolic(n, &bp, &bi);
-        ldl.factor(&bp, &bi, &bx).unwrap();
-        let x_true: Vec<f64> = (0..m).map(|i| (i as f64).sin() + 0.3).collect();
-        let b: Vec<f64> = (0..m)
-            .map(|i| (0..m).map(|j| a[i][j] * x_true[j]).sum())
-            .collect();
-        let mut b: Vec<DVec3> = b.chunks(3).map(DVec3::from_slice).collect();
-        ldl.solve(&mut b);
-        for (k, x) in b.iter().enumerate() {
-            for c in 0..3 {
-                let t = x_true[3 * k + c];
-                assert!((x[c] - t).abs() < 1e-12, "{} vs {t}", x[c]);
-            }
-        }
-    }
-
-    /// Makes [`wide_vectors`] answer no (results are bit-identical either
-    /// way, so other tests running meanwhile are only slower).
-    pub(super) static PORTABLE_ONLY: std::sync::atomic::AtomicBool =
-        std::sync::atomic::AtomicBool::new(false);
-
-    /// A branched system of `rods` chains of `len` blocks each (a
-    /// pentadiagonal band in 3 x 3 blocks) hanging from a trunk of `len`
-    /// blocks, numbered children first, with entries that would show any
-    /// change in rounding.
-    fn branched(rods: usize, len: usize) -> (usize, Vec<usize>, Vec<usize>, Vec<DMat3>) {
-        let n = (rods + 1) * len;
-        let mut cols: Vec<Vec<(usize, DMat3)>> = vec![Vec::new(); n];
-        let block = |i: usize, j: usize, diag: bool| {
-            let t = (i * 7 + j * 13) as f64;
-            let m =
-                DMat3::from_cols_array(&std::array::from_fn(|c| 0.05 * (t + c as f64 * 0.7).sin()));
-            let m = m + m.transpose();
-            if diag {
-                m + DMat3::from_diagonal(DVec3::splat(4.0))
-            } else {
-                m * 0.3
-            }
-        };
-        let trunk = rods * len;
-        for r in 0..=rods {
-            for q in 0..len {
-                let k = r * len + q;
-                for off in [1, 2] {
-                    if q >= off {
-                        cols[k].push((k - off, block(k - off, k, false)));
-                    }
-                }
-                cols[k].push((k, block(k, k, true)));
-            }
-            // A branch's last block couples to a trunk block.
-            if r < rods {
-                let (last, t) = (r * len + len - 1, trunk + r % len);
-                cols[t].push((last, block(last, t, false)));
-            }
-        }
-        let (mut bp, mut bi, mut bx) = (vec![0], vec![], vec![]);
-        for c in &mut cols {
-            c.sort_by_key(|e| e.0);
-            for &(i, m) in c.iter() {
-                bi.push(i);
-                bx.push(m);
-            }
-            bp.push(bi.len());
-        }
-        (n, bp, bi, bx)
-    }
-
-    #[test]
-    fn the_avx2_build_and_any_thread_count_factor_and_solve_to_the_same_bits() {
-        // Large enough to be split into parts factored in parallel.
-        let (n, bp, bi, bx) = branched(40, 100);
-        assert!(n >= PARALLEL_MIN_BLOCKS);
-        let b0: Vec<DVec3> = (0..n)
-            .map(|i| DVec3::new((i as f64).sin(), 1.0, (i as f64 * 0.3).cos()))
-            .collect();
-        let run = |threads: usize, portable: bool| {
-            PORTABLE_ONLY.store(portable, std::sync::atomic::Ordering::Relaxed);
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .unwrap();
-            let out = pool.install(|| {
-                let mut ldl = BlockLdl::symbolic(n, &bp, &bi);
-                ldl.factor(&bp, &bi, &bx).unwrap();
-                let mut b = b0.clone();
-                ldl.solve(&mut b);
-                (ldl, b)
-            });
-            PORTABLE_ONLY.store(false, std::sync::atomic::Ordering::Relaxed);
-            out
-        };
-        let bits = |(l, b): &(BlockLdl, Vec<DVec3>)| -> Vec<u64> {
-            l.lx.iter()
-                .map(Block4::from_mat)
-                .chain(l.d_inv_t.iter().copied())
-                .flat_map(|b| b.0.into_iter().flatten())
-                .chain(b.iter().flat_map(|v| v.to_array()))
-                .map(f64::to_bits)
-                .collect()
-        };
-        let reference = run(1, true);
-        assert!(reference.0.parts.len() > 1, "the system was not split");
-        for (threads, portable) in [(1, false), (2, false), (3, true)] {
-            assert!(
-                bits(&run(threads, portable)) == bits(&reference),
-                "{threads} threads, portable {portable}"
-            );
-        }
-        // And the solution solves the system: A x = b to rounding.
-        let x = &reference.1;
-        let mut ax = vec![DVec3::ZERO; n];
-        for j in 0..n {
-            for p in bp[j]..bp[j + 1] {
-                let i = bi[p];
-                ax[i] += bx[p] * x[j];
-                if i != j {
-                    ax[j] += bx[p].transpose() * x[i];
-                }
-            }
-        }
-        let worst = ax
-            .iter()
-            .zip(&b0)
-            .map(|(a, b)| (*a - *b).abs().max_element())
-            .fold(0.0, f64::max);
-        assert!(worst < 1e-12, "residual {worst:e}");
-    }
-
-    #[test]
-    fn rejects_an_indefinite_matrix() {
-        let mut a = vec![vec![0.0; 6]; 6];
-        for (i, row) in a.iter_mut().enumerate() {
-            row[i] = 1.0;
-        }
-        a[1][4] = 2.0;
-        a[4][1] = 2.0;
-        let (bp, bi, bx) = csc_upper(&a);
-        let mut ldl = BlockLdl::symbolic(2, &bp, &bi);
-        let err = ldl.factor(&bp, &bi, &bx).unwrap_err();
-        assert_eq!(err.column, 4);
-        assert!(err.pivot < 0.0);
-    }
-}
+mod tests;

@@ -68,7 +68,9 @@ const NONE: usize = usize::MAX;
 /// diagonal last, and their blocks `A_ij` ([`RodSystem::step_matrix`]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct StepMatrix {
-    /// The node of each block row and column.
+    /// The node of each block row and column: its index in
+    /// [`RodSystem::positions`] (a [`NodeId`](crate::rod::NodeId)'s
+    /// number).
     pub nodes: Vec<usize>,
     /// Start of each block column in `row_index` and `blocks`, and the
     /// end of the last.
@@ -389,14 +391,21 @@ impl RodSystem {
         (solved && u.iter().all(|v| v.is_finite())).then_some(u)
     }
 
-    /// The matrix `M + c D + c^2 K` that an implicit step factors, at the
-    /// current state (`c` is the step for backward Euler and BDF2's
-    /// `2 h / 3`, `gamma h` for the Rosenbrock steps), with the springs'
-    /// geometric stiffness in full, over the free nodes in the
-    /// factorisation's elimination order: for benchmarks of other solvers
-    /// and for study outside. The state and the next step are left as
-    /// they were.
+    /// The matrix `M + c D + c^2 K` that an implicit step factors at the
+    /// current state, for benchmarks of other solvers and for study
+    /// outside: `c` is the step `h` for backward Euler, `2 h / 3` for
+    /// BDF2 and [`ROS34_GAMMA`](super::ROS34_GAMMA)` * h` for ROS34. `D`
+    /// holds the springs' dashpots, the mass damping and the back
+    /// dashpots, and `K` the springs' stiffness with their geometric part
+    /// (the rare step whose matrix is then not positive definite, under a
+    /// strongly compressed spring, factors one with the geometric part of
+    /// stretched springs alone instead, which this does not give). Its
+    /// rows and columns are the free nodes in the factorisation's
+    /// elimination order ([`StepMatrix::nodes`]). Takes `&mut self` to
+    /// build and keep the sparsity analysis on first use; the state, and
+    /// what the next step does, stay as they were.
     pub fn step_matrix(&mut self, c: f64) -> StepMatrix {
+        self.ensure_damping();
         let lengths_current = self.lengths_current;
         let mut sys = self.take_implicit();
         if sys.floors.len() != self.springs.len() {

@@ -218,30 +218,69 @@ fn ros34s_stability_function_is_third_order_l_stable_and_a_stable() {
 
 #[test]
 fn the_step_matrix_factors_and_leaves_the_steps_as_they_were() {
-    // A ROS34 step, `step_matrix`, a second step: the same bits as two
-    // steps alone (the assembly it runs must not consume the lengths
-    // the first step left for the second).
+    // A ROS34 step, `step_matrix`, a second step: the same bits and the
+    // same step statistics as two steps alone (the assembly it runs must
+    // not consume the lengths the first step left for the second, whose
+    // strain the second step would otherwise report again).
     let h = 1e-3;
     let mut plain = swinging(Integrator::Ros34);
     let mut probed = swinging(Integrator::Ros34);
     plain.step(h).unwrap();
     probed.step(h).unwrap();
+    let lengths_current = probed.lengths_current;
     let c = ROS34_GAMMA * h;
     let m = probed.step_matrix(c);
-    plain.step(h).unwrap();
-    probed.step(h).unwrap();
+    assert_eq!(probed.lengths_current, lengths_current);
+    assert_eq!(plain.step(h).unwrap(), probed.step(h).unwrap());
     assert_eq!(plain.positions(), probed.positions());
     assert_eq!(plain.velocities(), probed.velocities());
+    // The layout it promises: per column, rows sorted and at most the
+    // column, the diagonal last.
+    let n = m.nodes.len();
+    assert_eq!(m.col_ptr.len(), n + 1);
+    for j in 0..n {
+        let rows = &m.row_index[m.col_ptr[j]..m.col_ptr[j + 1]];
+        assert!(rows.windows(2).all(|w| w[0] < w[1]), "column {j}: {rows:?}");
+        assert_eq!(rows.last(), Some(&j), "column {j}: the diagonal last");
+    }
     // Its diagonal blocks are the nodes' masses plus positive stiffness
     // and damping terms, and it factors: the matrix is symmetric positive
     // definite, as every implicit step needs.
     for (j, &node) in m.nodes.iter().enumerate() {
         let diagonal = m.blocks[m.col_ptr[j + 1] - 1];
-        assert_eq!(m.row_index[m.col_ptr[j + 1] - 1], j, "the diagonal last");
         for a in 0..3 {
             assert!(diagonal.col(a)[a] > probed.masses[node], "block {j}");
         }
     }
-    let mut ldl = crate::rod::BlockLdl::symbolic(m.nodes.len(), &m.col_ptr, &m.row_index);
+    let mut ldl = crate::rod::BlockLdl::symbolic(n, &m.col_ptr, &m.row_index);
     assert!(ldl.factor(&m.col_ptr, &m.row_index, &m.blocks).is_ok());
+}
+
+#[test]
+fn the_step_matrix_before_any_step_has_the_damping_of_one() {
+    // Damping is derived from the materials on first need; before the
+    // first step the matrix must already hold it, as the step's does:
+    // a cantilever with dashpots along its springs.
+    let mut cfg = CantileverConfig::new(CantileverMode::Freq, 20, Integrator::Ros34);
+    cfg.material.damping_ratio = 0.05;
+    cfg.material.damping_model = Some(crate::rod::DampingModel::AlongSprings);
+    let c = ROS34_GAMMA * 1e-3;
+    let (mut fresh, _) = build_cantilever(&cfg).unwrap();
+    let before = fresh.step_matrix(c);
+    let (mut damped, _) = build_cantilever(&cfg).unwrap();
+    damped.ensure_damping();
+    assert!(
+        before == damped.step_matrix(c),
+        "the matrix before the first step lacks the damping"
+    );
+    let (mut undamped, _) = build_cantilever(&CantileverConfig::new(
+        CantileverMode::Freq,
+        20,
+        Integrator::Ros34,
+    ))
+    .unwrap();
+    assert!(
+        before != undamped.step_matrix(c),
+        "the dashpots are in the damped cantilever's matrix"
+    );
 }
