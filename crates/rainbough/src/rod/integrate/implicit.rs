@@ -408,13 +408,9 @@ impl RodSystem {
         self.ensure_damping();
         let lengths_current = self.lengths_current;
         let mut sys = self.take_implicit();
-        if sys.floors.len() != self.springs.len() {
-            sys.floors = self.springs.geometric_floors(&self.rest_positions);
-        }
         let geometric = sys.geometric;
-        sys.geometric = Geometric::Full;
         let d: Vec<DVec3> = self.velocities.iter().map(|v| c * *v).collect();
-        self.assemble(&mut sys, c, &d);
+        self.assemble_exact(&mut sys, c, &d);
         sys.geometric = geometric;
         self.lengths_current = lengths_current;
         let matrix = StepMatrix {
@@ -451,11 +447,7 @@ impl RodSystem {
         c: f64,
         d: &[DVec3],
     ) -> Result<f64, RodError> {
-        if sys.floors.len() != self.springs.len() {
-            sys.floors = self.springs.geometric_floors(&self.rest_positions);
-        }
-        sys.geometric = Geometric::Full;
-        let strain = self.assemble(sys, c, d);
+        let strain = self.assemble_exact(sys, c, d);
         if sys
             .ldl
             .factor_scaled(&sys.bp, &sys.bi, &sys.bx, sys.max_diag)
@@ -478,6 +470,17 @@ impl RodSystem {
             });
         }
         Ok(max_keeping_nan(strain, again))
+    }
+
+    /// [`Self::assemble`] with the springs' geometric stiffness in full
+    /// (their floors found first if the rest lengths changed): the exact
+    /// Jacobian.
+    fn assemble_exact(&mut self, sys: &mut Implicit, c: f64, d: &[DVec3]) -> f64 {
+        if sys.floors.len() != self.springs.len() {
+            sys.floors = self.springs.geometric_floors(&self.rest_positions);
+        }
+        sys.geometric = Geometric::Full;
+        self.assemble(sys, c, d)
     }
 
     /// Assembles the forces at the current state: the forces on the free
