@@ -408,10 +408,10 @@ impl RodSystem {
         self.ensure_damping();
         let lengths_current = self.lengths_current;
         let mut sys = self.take_implicit();
-        let geometric = sys.geometric;
         let d: Vec<DVec3> = self.velocities.iter().map(|v| c * *v).collect();
+        // The next step's linearisation sets the geometric stiffness it
+        // assembles with again; only the lengths' flag must be restored.
         self.assemble_exact(&mut sys, c, &d);
-        sys.geometric = geometric;
         self.lengths_current = lengths_current;
         let matrix = StepMatrix {
             nodes: sys.block_node.clone(),
