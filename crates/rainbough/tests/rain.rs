@@ -467,15 +467,17 @@ fn rain_input_errors_name_the_field() {
 #[test]
 fn a_tree_split_among_threads_steps_bit_for_bit_as_on_one() {
     // A tree large enough that its rods' factorisation is split into
-    // subtrees factored in parallel: the positions after a few frames of
-    // rain are the same bits with 1 and 2 threads.
+    // subtrees factored in parallel, and that its leaves' frames and the
+    // collision tree's boxes are found and refitted on the threads (at
+    // 1024 leaves and more): the positions after a few frames of rain are
+    // the same bits with 1 and 2 threads.
     let run = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
             .build()
             .unwrap();
         pool.install(|| {
-            let mut scene = rainbough::bench::speed::tree_scene(300).unwrap();
+            let mut scene = rainbough::bench::speed::tree_scene(1100).unwrap();
             rainbough::bench::speed::configure(&mut scene, 32, 2000.0);
             let mut world = World::build(&scene, "tree").unwrap();
             for _ in 0..6 {

@@ -32,7 +32,7 @@ pub mod impact;
 
 use glam::{DAffine3, DMat3, DVec3};
 use parry3d_f64::bounding_volume::Aabb;
-use parry3d_f64::partitioning::{Bvh, BvhBuildStrategy, BvhWorkspace};
+use parry3d_f64::partitioning::{Bvh, BvhBuildStrategy, BvhLeafUpdateStatus, BvhWorkspace};
 use parry3d_f64::query::Ray;
 use rayon::prelude::*;
 
@@ -154,6 +154,10 @@ pub struct Collider {
     chunk_now: Vec<(DVec3, DVec3)>,
     top: Bvh,
     workspace: BvhWorkspace,
+    /// The top tree's entries' new boxes (by entry: its box, its index
+    /// and no margin) and what updating each did, kept from step to step.
+    updates: Vec<(Aabb, u32, f64)>,
+    statuses: Vec<BvhLeafUpdateStatus>,
     pad: f64,
 }
 
@@ -175,6 +179,9 @@ const _: () = assert!(
     3 * BARK_CHUNK <= 256,
     "a chunk's corners must fit in a byte"
 );
+
+/// A box by its low and high corners.
+type Corners = (DVec3, DVec3);
 
 /// The box (centre, half size) holding the box `(c, h)` moved by `map`.
 fn moved_box(map: &DAffine3, c: DVec3, h: DVec3) -> (DVec3, DVec3) {
@@ -285,12 +292,17 @@ impl Collider {
             chunk_now: Vec::new(),
             top: Bvh::new(),
             workspace: BvhWorkspace::default(),
+            updates: Vec::new(),
+            statuses: Vec::new(),
             pad,
         };
         collider.chunk_previous = collider.chunk_boxes(&collider.maps_previous);
         collider.chunk_now = collider.chunk_previous.clone();
-        let boxes = collider.top_boxes();
+        let mut updates = Vec::new();
+        collider.top_updates(&mut updates);
+        let boxes: Vec<Aabb> = updates.iter().map(|u| u.0).collect();
         collider.top = Bvh::from_leaves(BvhBuildStrategy::Binned, &boxes);
+        collider.updates = updates;
         collider
     }
 
@@ -312,29 +324,41 @@ impl Collider {
         self.bark_triangles[k]
     }
 
-    /// The swept boxes of every top-level object: leaves, then bark
-    /// triangles.
-    fn top_boxes(&self) -> Vec<Aabb> {
-        let leaf = |(i, &t): (usize, &usize)| self.leaf_box(i, t);
-        let mut boxes: Vec<Aabb> = if self.leaf_template.len() < 2 * PAR_MIN {
-            self.leaf_template.iter().enumerate().map(leaf).collect()
-        } else {
-            self.leaf_template
-                .par_iter()
-                .enumerate()
-                .with_min_len(PAR_MIN)
-                .map(leaf)
-                .collect()
-        };
-        boxes.reserve(self.chunk_now.len());
+    /// The swept boxes of every top-level object, leaves then chunks of
+    /// bark triangles, as updates of the top tree's entries (the box, the
+    /// entry's index, no margin), into `out`.
+    fn top_updates(&self, out: &mut Vec<(Aabb, u32, f64)>) {
+        let leaves = self.leaf_template.len();
+        let leaf = |(i, &t): (usize, &usize)| (self.leaf_box(i, t), i as u32, 0.0);
         // Bark chunks: their boxes at both ends of the step.
-        for (a, b) in self.chunk_previous.iter().zip(&self.chunk_now) {
-            boxes.push(Aabb::new(
+        let chunk = |(k, (a, b)): (usize, (&Corners, &Corners))| {
+            let bounds = Aabb::new(
                 a.0.min(b.0) - DVec3::splat(self.pad),
                 a.1.max(b.1) + DVec3::splat(self.pad),
-            ));
+            );
+            (bounds, (leaves + k) as u32, 0.0)
+        };
+        let chunks = self.chunk_previous.iter().zip(&self.chunk_now);
+        out.clear();
+        if leaves + self.chunk_now.len() < 2 * PAR_MIN {
+            out.extend(self.leaf_template.iter().enumerate().map(leaf));
+            out.extend(chunks.enumerate().map(chunk));
+            return;
         }
-        boxes
+        let leaf_part = self
+            .leaf_template
+            .par_iter()
+            .enumerate()
+            .with_min_len(PAR_MIN)
+            .map(leaf);
+        let chunk_part = self
+            .chunk_previous
+            .par_iter()
+            .zip(&self.chunk_now)
+            .enumerate()
+            .with_min_len(PAR_MIN)
+            .map(chunk);
+        leaf_part.chain(chunk_part).collect_into_vec(out);
     }
 
     /// The box of each chunk of bark triangles (in chunks of consecutive
@@ -451,12 +475,25 @@ impl Collider {
         self.refit();
     }
 
+    /// Gives every entry of the top tree its new box and refits the
+    /// tree. Many entries update and refit on the threads: parry's
+    /// parallel update writes each entry's own box and its parallel refit
+    /// gives the sequential one's tree, so the tree is the same on any
+    /// number of threads.
     fn refit(&mut self) {
-        let boxes = self.top_boxes();
-        for (k, b) in boxes.into_iter().enumerate() {
-            self.top.insert_or_update_partially(b, k as u32, 0.0);
+        let mut updates = std::mem::take(&mut self.updates);
+        self.top_updates(&mut updates);
+        if updates.len() < 2 * PAR_MIN {
+            for &(b, k, margin) in &updates {
+                self.top.insert_or_update_partially(b, k, margin);
+            }
+            self.top.refit(&mut self.workspace);
+        } else {
+            self.top
+                .insert_or_update_batch_partially_parallel(&updates, &mut self.statuses);
+            self.top.refit_parallel(&mut self.workspace);
         }
-        self.top.refit(&mut self.workspace);
+        self.updates = updates;
     }
 
     /// The first hit of the segment `p0 -> p1` (a drop's sweep in the

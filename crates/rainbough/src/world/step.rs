@@ -14,6 +14,10 @@ use crate::leaf::Leaf;
 use crate::rod::{Frame, NodeId, RodError, RodSystem};
 use crate::water::{LeafMotion, LeafWater, Released, WATER_DENSITY, release_point};
 
+/// Leaves whose frames one task of the refit's pool finds at least: below
+/// twice that, one thread finds them all.
+const LEAF_FRAMES_CHUNK: usize = 512;
+
 /// Times consecutive stages: each [`StageClock::lap`] adds the wall time
 /// since the last lap to a stage's total (rapier's pipeline counters).
 struct StageClock(Instant);
@@ -346,9 +350,20 @@ impl World {
     /// Stage 6, after the rods: the collision geometry moved to their new
     /// pose.
     fn step_refit(&mut self) {
-        let (leaves, rods) = (&self.leaves, &self.rods);
+        use rayon::prelude::*;
+        let (leaves, rods) = (self.leaves.iter().as_slice(), &self.rods);
         self.collider.update_with(|frames, motions| {
-            frames.extend(leaves.iter().map(|l| l.frame(rods)));
+            // Each leaf's frame is its own arithmetic: the same bits on
+            // any number of threads.
+            if leaves.len() < 2 * LEAF_FRAMES_CHUNK {
+                frames.extend(leaves.iter().map(|l| l.frame(rods)));
+            } else {
+                leaves
+                    .par_iter()
+                    .with_min_len(LEAF_FRAMES_CHUNK)
+                    .map(|l| l.frame(rods))
+                    .collect_into_vec(frames);
+            }
             rods.ring_motions_into(motions);
         });
     }
