@@ -8,7 +8,9 @@
 //!
 //! The references were blessed when the previews began to draw the water
 //! from the leaf maps (`render.water = "auto"`: the leaf magnified and
-//! darkened under the water, the height map's surface drawn glassy); the
+//! darkened under the water, the height map's surface drawn glassy), and
+//! again when the rods' end rings came to follow the curve's tangent (the
+//! leaves hang 2.25 degrees lower on the scenes' 6-point petioles); the
 //! closeup is held under both routes, maps and caps.
 
 use std::path::PathBuf;

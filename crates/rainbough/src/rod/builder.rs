@@ -214,11 +214,26 @@ impl RodSystem {
         let r = &spec.radii;
         let seg_len: Vec<f64> = c.windows(2).map(|w| (w[1] - w[0]).length()).collect();
         let seg_dir: Vec<DVec3> = c.windows(2).map(|w| (w[1] - w[0]).normalize()).collect();
+        // Each ring is square to the skeleton curve's tangent at its point,
+        // to second order: between two chords their bisector, and at an end
+        // of three points or more the slope there of the parabola through
+        // the last three. The end chord's own direction would be off by
+        // half a segment's turn: a leaf on a drooping petiole of 4 points
+        // would hang 4.5 degrees off its petiole's tip and ring 6 % off in
+        // its sideways modes (docs/rod-model.md, "Petiole resolution").
+        let end_tangent = |end: usize, next: usize| {
+            let (d, h) = (seg_dir[end], seg_len[end]);
+            (d + (h / (h + seg_len[next])) * (d - seg_dir[next])).normalize()
+        };
         let tangent: Vec<DVec3> = (0..n)
-            .map(|i| {
-                let prev = seg_dir[i.saturating_sub(1)];
-                let next = seg_dir[i.min(n - 2)];
-                (prev + next).normalize()
+            .map(|i| match i {
+                0 if n >= 3 => end_tangent(0, 1),
+                _ if i == n - 1 && n >= 3 => end_tangent(n - 2, n - 3),
+                _ => {
+                    let prev = seg_dir[i.saturating_sub(1)];
+                    let next = seg_dir[i.min(n - 2)];
+                    (prev + next).normalize()
+                }
             })
             .collect();
 

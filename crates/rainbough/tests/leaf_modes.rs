@@ -1,11 +1,12 @@
-//! The modes of one leaf on its petiole, and how well a leaf of six
-//! unknowns would keep them.
+//! The modes of one leaf on its petiole, against the petiole's resolution,
+//! and how well a leaf of six unknowns would keep them
+//! (docs/rod-model.md, "Petiole resolution").
 //!
 //! The `single-leaf` scene with the tree's leaf (6 x 3.5 cm), at rest
 //! under gravity, linearised as a step does (`RodSystem::step_matrix` at
 //! two step sizes gives the stiffness `K` apart from the mass and the
 //! dashpots). Its generalized eigenproblem `K x = w^2 M x` is solved three
-//! ways, at several petiole resolutions:
+//! ways, at 3 to 48 petiole points:
 //!
 //! - **full**: every free node of the twig, the petiole and the leaf;
 //! - **rigid leaf**: the leaf's plate (its three nodes and the petiole's
@@ -19,8 +20,10 @@
 //! The lowest three modes are the leaf's (the twig's start near 90 Hz).
 //! The leaf frame's axes name them: the plate turns about the vein
 //! (roll), across the blade (pitch: flapping) or about the blade's normal
-//! (yaw). Run with `cargo run --release -p rainbough --example
-//! leaf_modes`.
+//! (yaw). `cargo test --release -p rainbough --test leaf_modes --
+//! --nocapture` prints the table.
+
+use std::sync::OnceLock;
 
 use faer::linalg::solvers::Solve;
 use faer::{Mat, Par, Side};
@@ -205,41 +208,53 @@ fn study(points: usize) -> Study {
     }
 }
 
-fn main() {
-    let resolutions = [3usize, 4, 6, 8, 12, 24, 48];
-    let studies: Vec<Study> = resolutions.iter().map(|&p| study(p)).collect();
+/// Petiole resolutions studied; the last is the reference.
+const RESOLUTIONS: [usize; 7] = [3, 4, 6, 8, 12, 24, 48];
+
+fn studies() -> &'static [Study] {
+    static STUDIES: OnceLock<Vec<Study>> = OnceLock::new();
+    STUDIES.get_or_init(|| {
+        let studies: Vec<Study> = RESOLUTIONS.iter().map(|&p| study(p)).collect();
+        print_table(&studies);
+        studies
+    })
+}
+
+fn pct(a: f64, b: f64) -> f64 {
+    100.0 * (a / b - 1.0)
+}
+
+fn print_table(studies: &[Study]) {
     let finest = &studies[studies.len() - 1];
-    let pct = |a: f64, b: f64| 100.0 * (a / b - 1.0);
+    let last = RESOLUTIONS[RESOLUTIONS.len() - 1];
     println!("The tree's leaf (6 x 3.5 cm) on the single-leaf twig; modes in Hz.");
     for (q, turn) in finest.turns.iter().enumerate() {
         println!(
-            "mode {}: the plate turns about (roll {:+.2}, pitch {:+.2}, yaw {:+.2}) at {} points",
+            "mode {}: the plate turns about (roll {:+.2}, pitch {:+.2}, yaw {:+.2}) at {last} points",
             q + 1,
             turn.x,
             turn.y,
             turn.z,
-            resolutions[resolutions.len() - 1]
         );
     }
     println!(
-        "| petiole points | blocks a leaf | full: modes 1, 2, 3 | against {} points | rigid leaf | condensed (6 unknowns) | condensed against full |",
-        resolutions[resolutions.len() - 1]
+        "| petiole points | blocks a leaf | full: modes 1, 2, 3 | against {last} points | rigid leaf | condensed (6 unknowns) | condensed against full |"
     );
     println!("|---|---|---|---|---|---|---|");
-    for (p, s) in resolutions.iter().zip(&studies) {
-        let list = |v: &[f64]| {
-            v.iter()
-                .map(|f| format!("{f:.3}"))
-                .collect::<Vec<_>>()
-                .join(", ")
-        };
-        let against = |v: &[f64], w: &[f64]| {
-            v.iter()
-                .zip(w)
-                .map(|(a, b)| format!("{:+.2} %", pct(*a, *b)))
-                .collect::<Vec<_>>()
-                .join(", ")
-        };
+    let list = |v: &[f64]| {
+        v.iter()
+            .map(|f| format!("{f:.3}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let against = |v: &[f64], w: &[f64]| {
+        v.iter()
+            .zip(w)
+            .map(|(a, b)| format!("{:+.2} %", pct(*a, *b)))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    for (p, s) in RESOLUTIONS.iter().zip(studies) {
         println!(
             "| {p} | {} | {} | {} | {} | {} | {} |",
             s.blocks,
@@ -249,5 +264,58 @@ fn main() {
             list(&s.condensed),
             against(&s.condensed, &s.full)
         );
+    }
+}
+
+#[test]
+fn the_tree_s_four_point_petiole_keeps_the_leaf_s_three_modes_within_2_percent() {
+    // The reference is the same leaf on a 48-point petiole, converged to
+    // 0.1 % (24 points are within 0.13 % of it). Before the rods' end rings
+    // followed the curve's tangent, the sideways swing was 6.5 % high and
+    // the roll 5.8 % low at 4 points (the leaf hung along its last chord).
+    let studies = studies();
+    let finest = &studies[studies.len() - 1];
+    let at = |p: usize| &studies[RESOLUTIONS.iter().position(|&r| r == p).unwrap()];
+    for (q, (&f, &reference)) in at(4).full.iter().zip(&finest.full).enumerate() {
+        let error = pct(f, reference);
+        assert!(
+            error.abs() <= 2.0,
+            "mode {}: {f:.3} Hz at 4 points against {reference:.3} at 48 ({error:+.2} %)",
+            q + 1
+        );
+    }
+    // And every mode's error shrinks as the petiole is refined, past 3
+    // points, to the reference's own 0.13 %.
+    for q in 0..3 {
+        let errors: Vec<f64> = studies[1..studies.len() - 1]
+            .iter()
+            .map(|s| pct(s.full[q], finest.full[q]).abs())
+            .collect();
+        assert!(
+            errors.windows(2).all(|w| w[1] < w[0]) && errors[errors.len() - 1] <= 0.15,
+            "mode {}: errors {errors:?} % at {:?} points",
+            q + 1,
+            &RESOLUTIONS[1..RESOLUTIONS.len() - 1]
+        );
+    }
+}
+
+#[test]
+fn one_rigid_body_on_the_condensed_petiole_rings_as_the_full_petiole() {
+    // The premise of a leaf of six unknowns: held rigid and on its
+    // petiole condensed statically, the leaf keeps the three modes of the
+    // same petiole in full within 0.5 % from 4 points up (0.35 % measured
+    // at 4, 0.16 % from 6 up).
+    for (p, s) in RESOLUTIONS.iter().zip(studies()).skip(1) {
+        for q in 0..3 {
+            let error = pct(s.condensed[q], s.full[q]);
+            assert!(
+                error.abs() <= 0.5,
+                "{p} points, mode {}: condensed {:.3} Hz against {:.3} in full ({error:+.2} %)",
+                q + 1,
+                s.condensed[q],
+                s.full[q]
+            );
+        }
     }
 }
