@@ -189,8 +189,10 @@ fn flapping_hz(points: usize) -> f64 {
 
 /// A petiole's `points` set its resolution, not its shape, so the leaf's
 /// flapping converges as they grow: a convergence study against the
-/// finest petiole here (32 points). Measured when this was written:
-/// 5.374, 5.417, 5.433, 5.443 and 5.456 Hz at 4, 6, 8, 16 and 32 points.
+/// finest petiole here (32 points). Measured since the rods' end rings
+/// follow the curve's tangent: 5.377, 5.426, 5.442, 5.449 and 5.460 Hz
+/// at 4, 6, 8, 16 and 32 points (5.374, 5.417, 5.433, 5.443 and 5.456
+/// before).
 /// Before petiole shapes stopped depending on their points (each point
 /// turned the petiole down a further 0.08 rad) and their first segment,
 /// inside the branch, was made the stiff wood it is, 4 points were 12 %
@@ -243,7 +245,7 @@ fn flapping_and_damping(integrator: Integrator, dt: f64) -> (f64, f64) {
 }
 
 /// At the step the scenes take (ROS34, 2 steps of a 1/30 s frame) a
-/// leaf flaps as it does at 0.2 ms steps: measured 5.481 against 5.418 Hz
+/// leaf flaps as it does at 0.2 ms steps: measured 5.489 against 5.426 Hz
 /// (+1.2 %) and a damping ratio of 0.036 against 0.030. The implicit
 /// systems used to drop the geometric stiffness of every compressed
 /// spring, and the petiole's springs hold the leaf up compressed by up to

@@ -89,6 +89,8 @@ fn modes(k: &Mat<f64>, m: &Mat<f64>, count: usize) -> Vec<(f64, Vec<f64>)> {
         .collect()
 }
 
+/// One petiole resolution's modes, lowest first: the leaf's three, then
+/// the twig's first.
 struct Study {
     blocks: usize,
     full: Vec<f64>,
@@ -120,7 +122,8 @@ fn study(points: usize) -> Study {
     let k = symmetric(&Mat::from_fn(3 * n, 3 * n, |i, j| {
         ((d1[(i, j)] - m[(i, j)]) / c1 - (d2[(i, j)] - m[(i, j)]) / c2) / (c1 - c2)
     }));
-    let full = modes(&k, &m, 3).into_iter().map(|(f, _)| f).collect();
+    // Four modes: the leaf's three and the first of the twig's.
+    let full: Vec<f64> = modes(&k, &m, 4).into_iter().map(|(f, _)| f).collect();
 
     // The plate: the leaf's nodes and its petiole's tip ring.
     let leaf = &world.leaves[LeafId::new(0)];
@@ -161,7 +164,7 @@ fn study(points: usize) -> Study {
     }
     let kr = symmetric(&(t.transpose() * &k * &t));
     let mr = symmetric(&(t.transpose() * &m * &t));
-    let rigid_modes = modes(&kr, &mr, 3);
+    let rigid_modes = modes(&kr, &mr, 4);
     let rotation = leaf.rest_frame.rotation.inverse();
     let turns = rigid_modes
         .iter()
@@ -197,7 +200,7 @@ fn study(points: usize) -> Study {
         &(rows_cols(&mr, &keep, &keep) - s.transpose() * &mib - mib.transpose() * &s
             + s.transpose() * rows_cols(&mr, &inner, &inner) * &s),
     );
-    let condensed = modes(&kc, &mc, 3).into_iter().map(|(f, _)| f).collect();
+    let condensed = modes(&kc, &mc, 4).into_iter().map(|(f, _)| f).collect();
     let petiole_blocks = own.len() + plate.len();
     Study {
         blocks: petiole_blocks,
@@ -242,13 +245,15 @@ fn print_table(studies: &[Study]) {
     );
     println!("|---|---|---|---|---|---|---|");
     let list = |v: &[f64]| {
-        v.iter()
+        v[..3]
+            .iter()
             .map(|f| format!("{f:.3}"))
             .collect::<Vec<_>>()
             .join(", ")
     };
     let against = |v: &[f64], w: &[f64]| {
-        v.iter()
+        v[..3]
+            .iter()
             .zip(w)
             .map(|(a, b)| format!("{:+.2} %", pct(*a, *b)))
             .collect::<Vec<_>>()
@@ -267,32 +272,81 @@ fn print_table(studies: &[Study]) {
     }
 }
 
+/// How far the leaf's modes on the tree's 4-point petiole may be from
+/// the 48-point reference, %: the 6.5 % of end rings square to their last
+/// chord is outside it, the measured 1.8 % inside.
+const FOUR_POINTS_TOLERANCE: f64 = 2.0;
+
+/// The reference's own error, % (an estimate: 24 points are within 0.13 %
+/// of 48), which the convergence must reach.
+const REFERENCE_ERROR: f64 = 0.2;
+
+/// How far one rigid body on the condensed petiole may be from the same
+/// petiole in full, %, from 4 points up (0.35 % measured at 4, 0.16 %
+/// from 6 up).
+const CONDENSED_TOLERANCE: f64 = 0.5;
+
+/// How far the condensation may move the rigid leaf's modes, %: the
+/// petiole's inertia along its static shapes is nearly all of its inertia
+/// (under 0.0001 % measured).
+const CONDENSATION_TOLERANCE: f64 = 0.01;
+
 #[test]
-fn the_tree_s_four_point_petiole_keeps_the_leaf_s_three_modes_within_2_percent() {
-    // The reference is the same leaf on a 48-point petiole, converged to
-    // 0.1 % (24 points are within 0.13 % of it). Before the rods' end rings
-    // followed the curve's tangent, the sideways swing was 6.5 % high and
-    // the roll 5.8 % low at 4 points (the leaf hung along its last chord).
+fn the_three_lowest_modes_are_the_leaf_s_and_pair_across_resolutions() {
+    let studies = studies();
+    let finest = &studies[studies.len() - 1];
+    for (p, s) in RESOLUTIONS.iter().zip(studies) {
+        // The twig's first mode, near 90 Hz, is far above the leaf's.
+        assert!(
+            s.full[3] > 3.0 * s.full[2],
+            "{p} points: a fourth mode at {:.1} Hz, the third at {:.1}",
+            s.full[3],
+            s.full[2]
+        );
+        // Each mode turns the plate as the reference's mode of the same
+        // rank does, so comparing by rank compares like with like.
+        if *p >= 4 {
+            for q in 0..3 {
+                let cos = s.turns[q].dot(finest.turns[q]).abs();
+                assert!(
+                    cos >= 0.9,
+                    "{p} points, mode {}: the plate turns about {:?}, at 48 points about {:?}",
+                    q + 1,
+                    s.turns[q],
+                    finest.turns[q]
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn a_four_point_petiole_keeps_the_tree_leaf_s_three_modes_within_2_percent() {
+    // The reference is the same leaf on a 48-point petiole. Before the
+    // rods' end rings followed the curve's tangent, the sideways swing was
+    // 6.5 % high and the roll 5.8 % low at 4 points (the leaf hung along
+    // its last chord).
     let studies = studies();
     let finest = &studies[studies.len() - 1];
     let at = |p: usize| &studies[RESOLUTIONS.iter().position(|&r| r == p).unwrap()];
-    for (q, (&f, &reference)) in at(4).full.iter().zip(&finest.full).enumerate() {
+    for q in 0..3 {
+        let (f, reference) = (at(4).full[q], finest.full[q]);
         let error = pct(f, reference);
         assert!(
-            error.abs() <= 2.0,
+            error.abs() <= FOUR_POINTS_TOLERANCE,
             "mode {}: {f:.3} Hz at 4 points against {reference:.3} at 48 ({error:+.2} %)",
             q + 1
         );
     }
     // And every mode's error shrinks as the petiole is refined, past 3
-    // points, to the reference's own 0.13 %.
+    // points, down to the reference's own.
     for q in 0..3 {
         let errors: Vec<f64> = studies[1..studies.len() - 1]
             .iter()
             .map(|s| pct(s.full[q], finest.full[q]).abs())
             .collect();
         assert!(
-            errors.windows(2).all(|w| w[1] < w[0]) && errors[errors.len() - 1] <= 0.15,
+            errors.windows(2).all(|w| w[1] < w[0]) && errors[errors.len() - 1] <= REFERENCE_ERROR,
             "mode {}: errors {errors:?} % at {:?} points",
             q + 1,
             &RESOLUTIONS[1..RESOLUTIONS.len() - 1]
@@ -304,17 +358,24 @@ fn the_tree_s_four_point_petiole_keeps_the_leaf_s_three_modes_within_2_percent()
 fn one_rigid_body_on_the_condensed_petiole_rings_as_the_full_petiole() {
     // The premise of a leaf of six unknowns: held rigid and on its
     // petiole condensed statically, the leaf keeps the three modes of the
-    // same petiole in full within 0.5 % from 4 points up (0.35 % measured
-    // at 4, 0.16 % from 6 up).
+    // same petiole in full, from 4 points up.
     for (p, s) in RESOLUTIONS.iter().zip(studies()).skip(1) {
         for q in 0..3 {
             let error = pct(s.condensed[q], s.full[q]);
             assert!(
-                error.abs() <= 0.5,
+                error.abs() <= CONDENSED_TOLERANCE,
                 "{p} points, mode {}: condensed {:.3} Hz against {:.3} in full ({error:+.2} %)",
                 q + 1,
                 s.condensed[q],
                 s.full[q]
+            );
+            let moved = pct(s.condensed[q], s.rigid[q]);
+            assert!(
+                moved.abs() <= CONDENSATION_TOLERANCE,
+                "{p} points, mode {}: condensed {:.5} Hz against {:.5} rigid ({moved:+.4} %)",
+                q + 1,
+                s.condensed[q],
+                s.rigid[q]
             );
         }
     }

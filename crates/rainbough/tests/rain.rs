@@ -467,10 +467,11 @@ fn rain_input_errors_name_the_field() {
 #[test]
 fn a_tree_split_among_threads_steps_bit_for_bit_as_on_one() {
     // A tree large enough that its rods' factorisation is split into
-    // subtrees factored in parallel, and that its leaves' frames and the
-    // collision tree's boxes are found and refitted on the threads (at
-    // 1024 leaves and more): the positions after a few frames of rain are
-    // the same bits with 1 and 2 threads.
+    // subtrees factored in parallel, that its leaves' frames are found on
+    // the threads (1024 leaves and more), and that the collision tree's
+    // entries (leaves and bark chunks, over 2048) are updated and refitted
+    // on them: the positions after a few frames of rain are the same bits
+    // with 1 and 2 threads.
     let run = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)

@@ -40,10 +40,11 @@ use crate::leaf::LeafTemplate;
 use crate::rod::{Frame, RingId};
 use crate::skeleton::skin::Skin;
 
-/// Fewest boxes a thread takes at a time when they are found in parallel;
-/// under twice as many are found on the calling thread (handing work to
-/// the pool costs more than finding a few hundred boxes).
-const PAR_MIN: usize = 512;
+/// Fewest boxes (or the leaf frames they come from) a thread takes at a
+/// time when they are found in parallel; under twice as many are found on
+/// the calling thread (handing work to the pool costs more than finding a
+/// few hundred boxes).
+pub(crate) const PAR_MIN: usize = 512;
 
 /// Boxes are padded by this share of the scene's size against rounding.
 const PAD: f64 = 1e-9;
@@ -123,7 +124,7 @@ pub struct Collider {
     /// Per leaf kind: its triangles' tree in the leaf frame.
     template_trees: Vec<Bvh>,
     /// Per leaf kind: the bounds of its mesh in the leaf frame.
-    template_bounds: Vec<(DVec3, DVec3)>,
+    template_bounds: Vec<Corners>,
     /// The kind of each leaf.
     leaf_template: Vec<usize>,
     /// Leaf frames at the start and the end of the step.
@@ -150,13 +151,15 @@ pub struct Collider {
     maps_now: Vec<DAffine3>,
     /// Per chunk: its box (low and high corners) under `maps_previous`
     /// and under `maps_now`, so that each step moves each box once.
-    chunk_previous: Vec<(DVec3, DVec3)>,
-    chunk_now: Vec<(DVec3, DVec3)>,
+    chunk_previous: Vec<Corners>,
+    chunk_now: Vec<Corners>,
     top: Bvh,
     workspace: BvhWorkspace,
     /// The top tree's entries' new boxes (by entry: its box, its index
-    /// and no margin) and what updating each did, kept from step to step.
+    /// and no margin), kept from step to step.
     updates: Vec<(Aabb, u32, f64)>,
+    /// What parry's parallel update did to each entry (scratch kept from
+    /// step to step): an update in place, since the entries never change.
     statuses: Vec<BvhLeafUpdateStatus>,
     pad: f64,
 }
@@ -366,7 +369,7 @@ impl Collider {
     /// vertex lies between the points its rings' rigid motions carry it
     /// to, so within the union of the chunk's rest boxes per ring, each
     /// moved by its ring.
-    fn chunk_boxes(&self, maps: &[DAffine3]) -> Vec<(DVec3, DVec3)> {
+    fn chunk_boxes(&self, maps: &[DAffine3]) -> Vec<Corners> {
         let chunk = |c: usize| {
             let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
             for &(ring, centre, half) in
@@ -491,6 +494,10 @@ impl Collider {
         } else {
             self.top
                 .insert_or_update_batch_partially_parallel(&updates, &mut self.statuses);
+            // An insertion would come after every update rather than in
+            // its turn, and the tree would no longer be the sequential
+            // path's.
+            debug_assert!(!self.statuses.contains(&BvhLeafUpdateStatus::Inserted));
             self.top.refit_parallel(&mut self.workspace);
         }
         self.updates = updates;

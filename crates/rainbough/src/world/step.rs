@@ -7,16 +7,12 @@ use glam::{DVec2, DVec3};
 
 use super::leaves::LeafId;
 use super::{ImpactEvent, World, WorldError};
-use crate::collide::Hit;
 use crate::collide::Target;
 use crate::collide::impact::{ImpactTransfer, RigidPatch, impact};
+use crate::collide::{Hit, PAR_MIN};
 use crate::leaf::Leaf;
 use crate::rod::{Frame, NodeId, RodError, RodSystem};
 use crate::water::{LeafMotion, LeafWater, Released, WATER_DENSITY, release_point};
-
-/// Leaves whose frames one task of the refit's pool finds at least: below
-/// twice that, one thread finds them all.
-const LEAF_FRAMES_CHUNK: usize = 512;
 
 /// Times consecutive stages: each [`StageClock::lap`] adds the wall time
 /// since the last lap to a stage's total (rapier's pipeline counters).
@@ -355,12 +351,12 @@ impl World {
         self.collider.update_with(|frames, motions| {
             // Each leaf's frame is its own arithmetic: the same bits on
             // any number of threads.
-            if leaves.len() < 2 * LEAF_FRAMES_CHUNK {
+            if leaves.len() < 2 * PAR_MIN {
                 frames.extend(leaves.iter().map(|l| l.frame(rods)));
             } else {
                 leaves
                     .par_iter()
-                    .with_min_len(LEAF_FRAMES_CHUNK)
+                    .with_min_len(PAR_MIN)
                     .map(|l| l.frame(rods))
                     .collect_into_vec(frames);
             }
