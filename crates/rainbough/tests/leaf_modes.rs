@@ -60,7 +60,9 @@ fn rows_cols(a: &Mat<f64>, rows: &[usize], cols: &[usize]) -> Mat<f64> {
 
 /// The lowest modes of `K x = w^2 M x`: frequencies (Hz) and shapes, from
 /// the largest eigenvalues of `L^T K^-1 L` (`M = L L^T`), so that the
-/// stiff links' modes, a million times stiffer, do not round the low ones.
+/// stiff modes (the plate's links, the rings) do not round the low ones:
+/// from `L^-1 K L^-T`, faer's shapes of the low modes came out wrong at 24
+/// and 48 points while its eigenvalues alone agreed.
 fn modes(k: &Mat<f64>, m: &Mat<f64>, count: usize) -> Vec<(f64, Vec<f64>)> {
     let l = m.llt(Side::Lower).expect("a positive mass matrix");
     let l = l.L().to_owned();
